@@ -92,9 +92,24 @@ import math
 from . import quantities as q
 from .declare import Component, Output, Parameter, ParameterError, RotationalPort, State
 from .friction import coulomb_viscous, stable_v_reg
+from .jacobian import StiffJacobian
 
 VARIANTS = ("open", "divided", "limited_slip", "locked")
 _ALL = ("input.w", "left.w", "right.w")
+#: The states ROS2 treats implicitly: drive-shaft twist, side-gear speeds, half-shaft twists.
+_STIFF_STATES = (0, 1, 2, 3, 4)
+
+
+def _comb(*terms):
+    """sum of c * v over the (c, v) terms: a linear combination of 5-vectors of partials."""
+    a0 = a1 = a2 = a3 = a4 = 0.0
+    for c, v in terms:
+        a0 += c * v[0]
+        a1 += c * v[1]
+        a2 += c * v[2]
+        a3 += c * v[3]
+        a4 += c * v[4]
+    return (a0, a1, a2, a3, a4)
 
 
 def _fastest_eigenvalue(damping_rate: float, omega: float) -> float:
@@ -111,11 +126,15 @@ class BevelDifferential(Component):
     half-shaft torques, take the wheel speeds).
     """
 
-    #: Largest RK4 sub-step; the stiffness-based limit of the actual parameters and load is
+    #: The FMU adapter's default integrator: 1 = ROS2 with the exact Jacobian of ``f_with_jacobian``
+    #: (``fmu_adapter.integrators``; L-stable, so the sub-step follows accuracy: one per 2 ms step).
+    #: With RK4 (``integrator`` 0) the stiffness-based limit of the actual parameters and load is
     #: ``substep_limit`` (0.68 ms with the defaults, three sub-steps per 2 ms communication step: the
     #: overdamped differential mode, damping 3.5e3 1/s on 1.15e3 rad/s, has the stiffest eigenvalue,
     #: 3.1e3 1/s; the common mode is at 0.96e3 rad/s).
-    MAX_SUBSTEP = 1e-3
+    INTEGRATOR = 1
+    #: Largest sub-step (the FMU's ``integrator_step`` default).
+    MAX_SUBSTEP = 2e-3
     #: Sub-step for which the group-2 friction regularisation is widened (``friction.stable_v_reg``):
     #: a fixed part of the physics (the issue-4 design value), independent of the sub-step taken.
     FRICTION_STEP = 1e-4
@@ -323,6 +342,7 @@ class BevelDifferential(Component):
             "dth_p": w_t - wD, "dthL": wL - wWL, "dthR": wR - wWR,
             "p_D": p_D, "p_H": p_H, "p_P": p_P, "p_S": p_S, "p_lsd": p_lsd, "p_shaft": p_shaft,
             "q_diff": 0.5 * (qL - qR),
+            "w_t": w_t, "sL": sL, "t_H": t_H, "t_P": t_P, "c_side": c_side, "vr2": vr2,
         }
 
     def lsd_capacity(self, m_in: float) -> float:
@@ -330,9 +350,81 @@ class BevelDifferential(Component):
         return 0.5 * self.preload + 0.5 * self.kappa * self.a1 * abs(m_in)
 
     def f(self, t, x, u):
-        s = self._solve(x, u)
+        return self._derivatives(self._solve(x, u))
+
+    @staticmethod
+    def _derivatives(s):
         p_loss = s["p_D"] + s["p_H"] + s["p_P"] + s["p_S"] + s["p_lsd"] + s["p_shaft"]
         return [s["dth_p"], s["aL"], s["aR"], s["dthL"], s["dthR"], s["wB"], p_loss]
+
+    def f_with_jacobian(self, t, x, u, jacobian=True):
+        """``(f, StiffJacobian)`` for the adapter's ROS2 (``fmu_adapter.integrators``): the exact
+        Jacobian (``_jacobian``) on the shaft twists and the side-gear speeds (states 0-4: the shafts
+        against the small drive-pinion and side-gear inertias, the overdamped differential mode) as one
+        dense block, with the spider angle's and the loss energy's rows as tails. No non-smooth law
+        switches inside a step (the friction laws are smooth; the limited-slip clutch changes mode in
+        ``discrete_update``): pattern 0. ``jacobian=False``: ``(f, 0)``."""
+        s = self._solve(x, u)
+        f = self._derivatives(s)
+        return (f, self._jacobian(s)) if jacobian else (f, 0)
+
+    def _jacobian(self, s):
+        """d f / d(phi_drive, w_L, w_R, phi_left, phi_right) at the state ``_solve`` described in ``s``:
+        the chain rule through ``_solve`` (checked against forward differences in the tests)."""
+        a1, a2, A, B, det = self.a1, self.a2, self.A, self.B, self.det
+        vr, vr2, m_in = self.w_reg, s["vr2"], s["m_in"]
+        wD, wH, wB, sL = s["wD"], s["wH"], s["wB"], s["sL"]
+        sgn = 1.0 if m_in > 0.0 else (-1.0 if m_in < 0.0 else 0.0)
+        h = 0.5 * a1
+        # partials of the kinematics, the shaft torques and the friction laws (5-vectors)
+        d_wH, d_wB, d_sL = (0.0, 0.5, 0.5, 0.0, 0.0), (0.0, 0.5 * a2, -0.5 * a2, 0.0, 0.0), (0.0, 0.5, -0.5, 0.0, 0.0)
+        d_wD = (0.0, h, h, 0.0, 0.0)
+        d_min = (self.k_drive, -self.d_drive * h, -self.d_drive * h, 0.0, 0.0)
+        d_mL = (0.0, self.d_left, 0.0, self.k_left, 0.0)
+        d_mR = (0.0, 0.0, self.d_right, 0.0, self.k_right)
+        th = math.tanh(wD / vr)
+        c_D = self.T_pinion_bearing + (1.0 - self.eta_mesh) * abs(m_in)
+        d_tD = _comb((c_D * (1.0 - th * th) / vr + self.d_pinion, d_wD), (th * (1.0 - self.eta_mesh) * sgn, d_min))
+        th = math.tanh(wH / vr)
+        d_tH = _comb((self.T_housing_bearing * (1.0 - th * th) / vr + self.d_housing, d_wH))
+        d_c_side = 0.5 * self.mu_side * a1 * sgn
+        # vr2 = max(w_reg, (a2^2 T_spider / 2 + c_side) FRICTION_STEP / J_diff): load-dependent where widened
+        d_vr2 = d_c_side * self.FRICTION_STEP / self.J_diff if vr2 > vr else 0.0
+        th = math.tanh(wB / vr2)
+        sech2 = 1.0 - th * th
+        d_tP = _comb((self.T_spider * sech2 / vr2 + self.d_spider, d_wB),
+                     (-self.T_spider * wB * sech2 / (vr2 * vr2) * d_vr2, d_min))
+        th = math.tanh(sL / vr2)
+        sech2 = 1.0 - th * th
+        d_tSL = _comb((s["c_side"] * sech2 / vr2 + self.d_side, d_sL),
+                      (th * d_c_side - s["c_side"] * sL * sech2 / (vr2 * vr2) * d_vr2, d_min))
+        d_fr = _comb((0.5 * a2, d_tP), (1.0, d_tSL))            # t_SR = -t_SL (sR = -sL, odd law)
+        d_base = _comb((h, d_min), (-h, d_tD), (-0.5, d_tH))
+        d_qL = _comb((1.0, d_base), (-1.0, d_mL), (-1.0, d_fr))
+        d_qR = _comb((1.0, d_base), (-1.0, d_mR), (1.0, d_fr))
+        variant, f_lsd = self.variant, s["f_lsd"]
+        d_f = (0.0,) * 5
+        if variant == "open":
+            d_aL, d_aR = _comb((A / det, d_qL), (-B / det, d_qR)), _comb((A / det, d_qR), (-B / det, d_qL))
+        elif variant == "divided":
+            d_aL, d_aR = _comb((1.0 / (A + B), d_qL)), _comb((1.0 / (A + B), d_qR))
+        elif variant == "locked" or self.stuck:
+            d_aL = d_aR = _comb((0.5 / (A + B), d_qL), (0.5 / (A + B), d_qR))
+        else:                                               # limited slip, slipping
+            d_f = _comb((0.5 * self.kappa * a1 * sgn * self.slip_dir, d_min))
+            d_aL = _comb((A / det, d_qL), (-(A + B) / det, d_f), (-B / det, d_qR))
+            d_aR = _comb((A / det, d_qR), (-B / det, d_qL), ((A + B) / det, d_f))
+        rows = ((0.0, -h, -h, 0.0, 0.0), d_aL, d_aR, (0.0, 1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0, 0.0))
+        # the loss power's row: p_D + p_H + p_P + p_S + p_lsd + p_shaft
+        d_loss = _comb((wD, d_tD), (s["t_D"], d_wD), (wH, d_tH), (s["t_H"], d_wH), (wB, d_tP), (s["t_P"], d_wB),
+                       (2.0 * sL, d_tSL), (2.0 * s["t_SL"], d_sL),
+                       (-2.0 * self.d_drive * s["dth_p"], d_wD),
+                       (2.0 * self.d_left * s["dthL"], (0.0, 1.0, 0.0, 0.0, 0.0)),
+                       (2.0 * self.d_right * s["dthR"], (0.0, 0.0, 1.0, 0.0, 0.0)))
+        if variant == "limited_slip" and not self.stuck:
+            d_loss = _comb((1.0, d_loss), (s["wL"] - s["wR"], d_f), (f_lsd, (0.0, 1.0, -1.0, 0.0, 0.0)))
+        tails = ((5, tuple(zip(_STIFF_STATES, d_wB))), (6, tuple(zip(_STIFF_STATES, d_loss))))
+        return StiffJacobian((), None, 0.0, tails, 0, (_STIFF_STATES, rows))
 
     def discrete_update(self, t, x, u):
         for name in _ALL:

@@ -46,8 +46,9 @@ Shift (finite time, torque handover, speeds continuous): clutch to clutch.
   torque reaches zero (or at ``t_torque``). *Inertia phase* - the off-going
   clutch is open, input and output are two inertias coupled by the slipping
   on-coming clutch, ``T_c = C(t) tanh(slip / slip_reg)``; the input speed
-  falls to ``R_new w_out``. ``C2`` is chosen at shift start so that the slip
-  closes in about ``t_inertia``.
+  falls to ``R_new w_out``. The TCU controls the on-coming clutch capacity
+  ``C`` in closed loop on the slip so that it closes in about ``t_inertia``
+  (below, "Inertia-phase control").
 * Downshift (and engaging from neutral): inertia phase only (the off-going
   clutch opens at once; the input speeds up under its own torque and the
   on-coming clutch), which is the usual power-on downshift sequence.
@@ -56,6 +57,68 @@ Shift (finite time, torque handover, speeds continuous): clutch to clutch.
   regularised law is never integrated) the clutch locks: a plastic impulse,
   whose small energy loss is added to ``E_loss``. If the slip has not closed
   after ``4 (t_torque + t_inertia)`` the clutch is locked anyway.
+
+Inertia-phase control (``shift_control = 1``, default). Sizing ``C`` once, open
+loop, at the shift start (``shift_control = 0``, the earlier model) lets the
+shift drag: behind a torque converter the turbine torque *rises* as the
+turbine slows (torque multiplication at a falling speed ratio), the slip
+deceleration stalls, and the WOT 1->2 upshift of scenario 1 took 1.8 s for a
+0.35 s target. A TCU instead closes the loop on the turbine speed (slip
+speed) and re-sizes the on-coming clutch pressure every control period
+``t_control``. Default 5 ms: TCU shift-control tasks run every 5-10 ms (the
+solenoid current loops below them faster); 70 updates in a 0.35 s inertia
+phase. 10 ms was tried and is too slow for this driveline: while the clutch
+slips, the output side (carrier, drive pinion, differential) is a small
+inertia on the half shafts, a ~33 Hz mode; the sample-and-ramp delay of
+about one period (10 ms: 120 deg at 33 Hz) turns the slip feedback into a
+negative damper of up to ``0.5 K_p R_new^2`` on the output shaft. In the
+UDDS co-simulation (2 ms step) the first 1->2 upshift's slip oscillation
+then grew from 10 to 26 rad/s and the lock-up hit the drive shaft with
+296 N.m; at 5 ms (60 deg, the feedback damps) it decays from 4.7 to
+0.5 rad/s, as in the monolithic reference.
+
+At each control instant ``t_k`` (the first ``discrete_update`` at or after
+``t_i0 + k t_control``, ``t_i0`` = start of the inertia phase, slip ``s_i0``
+there):
+
+* target slip ``s*(tau) = s_i0 p(tau / t_inertia)``: a constant rate
+  ``r0 = 1 / (1 - f_e / 2)`` (in units of ``s_i0 / t_inertia``) for the first
+  ``1 - f_e`` of the phase, then the rate ramps linearly to 0 at
+  ``tau = t_inertia`` (``f_e = END_TAPER = 0.3``; the slip meets zero
+  tangentially: the target reaches the lock-up slip ``3 slip_reg`` at about a
+  fifth of its full rate, the controlled slip (measured on the WOT 1->2
+  bench of tests/test_upshift_control.py) at a third of it, so the output-torque step at lock-up is smaller, the
+  "end of shift" smoothing of real TCUs); ``s* = 0`` after ``t_inertia``;
+* command ``C_k = ff + K_p e + I`` with the feed-forward ``ff = sgn (tau_in -
+  d_in w_in) - sgn J_in (s*(tau_k + t_control) - s*(tau_k)) / t_control`` (the
+  torque that, on the input inertia alone, makes the slip follow the target
+  over the next period, from the input torque measured now: a TCU's turbine
+  torque estimate), the error ``e = sgn (s - s*(tau_k))`` (> 0: behind the
+  target), ``K_p = J_in / (4 t_control)`` (closed-loop time constant 4
+  periods: crossover ``1/(4 t_control)``, the sample-and-ramp delay of about
+  one period costs 0.25 rad = 14 deg of phase), and the integral ``I += K_i e
+  t_control``, ``K_i = K_p / (16 t_control)`` (zero a factor 4 below the
+  crossover; it removes the slip-rate part that the feed-forward leaves out,
+  the output side's acceleration ``R_new dw_out/dt``); ``sgn = sign(s_i0)``.
+  ``K_p`` and ``K_i`` scale with ``1 / t_control`` (class attributes
+  ``KP_PERIODS = 4``, ``KI_PERIODS = 16``; the PI on the integrating plant
+  ``J_in`` then has damping ``sqrt(16 / 4) / 2 = 1``);
+* ``C_k`` clamped to ``[clutch_min, clutch_capacity]``; the integral stops while
+  the command saturates in the direction of the error (anti-windup);
+* the capacity ramps linearly from its current value to ``C_k`` over one
+  period (the pressure cannot step: hydraulic response), so ``C(t)`` is
+  continuous and piecewise linear: ``C = C_a + (C_b - C_a) min(1, (t - t_c0) /
+  t_control)`` from the mode attributes ``C_a``, ``C_b``, ``t_c0`` that only
+  ``discrete_update`` rebinds. ``f`` and ``g`` stay pure functions of ``(t, x,
+  u, modes)``; the monolithic reference restarts at every control instant
+  (about 70 restarts per 0.35 s inertia phase).
+
+``T_c = C tanh(slip / slip_reg)`` always drives the slip towards zero (``C >=
+0``), so the controller can only hold back less, never drag the slip the wrong
+way: in a power-on downshift (input torque larger than the target rate needs)
+``C`` sits at ``clutch_min`` and the input flares under its own torque.
+The capacity at the start of the inertia phase is the torque phase's current
+value (continuous); a shift without torque phase starts from 0.
 
 Losses: mesh loss as power on the torque side, ``T_loss = (1 - eta_i) |R_i T|
 tanh(w_out / w_reg)`` at the output for each path carrying input-side torque
@@ -190,7 +253,12 @@ class AutomaticTransmission(Component):
     #: steep part out, and 0.1 ms was the issue-4 design (lambda h <= 2.7 < 2.78 at the worst corner).
     SHIFT_SUBSTEP = 1e-4
     #: Mode attributes (saved by the FMU adapter to undo a failed step).
-    MODES = ("gear", "mode", "g_from", "t_shift0", "t_last", "C2", "slip0", "lu_on", "lu_t0", "lu_c0")
+    MODES = ("gear", "mode", "g_from", "t_shift0", "t_last", "C2", "slip0", "lu_on", "lu_t0", "lu_c0",
+             "t_i0", "slip_i0", "C_a", "C_b", "t_c0", "t_next", "integ")
+    #: Fraction of the inertia phase over which the target slip rate ramps down to 0 (smooth lock-up).
+    END_TAPER = 0.3
+    KP_PERIODS = 4.0
+    KI_PERIODS = 16.0
     DEFAULT_EXPERIMENT = {"start_time": 0.0, "stop_time": 10.0, "step_size": 1e-3}
 
     PORTS = (
@@ -223,6 +291,11 @@ class AutomaticTransmission(Component):
                   "1 = input vehicle_speed", None, 0, 1),
         Parameter("t_torque", 0.1, "Torque-phase (handover) duration", q.TIME, 1e-3, 5.0),
         Parameter("t_inertia", 0.35, "Target inertia-phase duration", q.TIME, 1e-3, 5.0),
+        Parameter("shift_control", 1,
+                  "Inertia-phase clutch control: 1 = closed loop on the slip (TCU), 0 = open loop "
+                  "(capacity sized once at the shift start)", None, 0, 1),
+        Parameter("t_control", 0.005, "TCU control period of the inertia-phase clutch control", q.TIME,
+                  1e-4, 0.1),
         Parameter("t_min_gear", 1.0, "Minimum time in gear between shifts", q.TIME, 0.0, 60.0),
         Parameter("clutch_capacity", 800.0, "Largest shift-clutch torque (input side)", q.TORQUE, 1.0, 1e5),
         Parameter("clutch_min", 20.0, "Smallest shift-clutch torque (input side)", q.TORQUE, 0.1, 1e5),
@@ -325,6 +398,13 @@ class AutomaticTransmission(Component):
         self.t_last = -math.inf
         self.C2 = 0.0
         self.slip0 = 0.0
+        self.t_i0 = self.slip_i0 = 0.0
+        self.C_a = self.C_b = 0.0
+        self.t_c0 = self.t_next = 0.0
+        self.integ = 0.0
+        # inertia-phase controller gains (see "Inertia-phase control")
+        self.K_p = self.J_in / (self.KP_PERIODS * self.t_control)
+        self.K_i = self.K_p / (self.KI_PERIODS * self.t_control)
         self.lu_on = False
         self.lu_t0 = 0.0
         self.lu_c0 = 0.0
@@ -436,7 +516,55 @@ class AutomaticTransmission(Component):
         self.g_from = self.gear if self.mode == LOCKED else 0
         self.gear = target
         self.mode = TORQUE_PHASE if upshift else INERTIA_PHASE
+        if not upshift:
+            self._start_inertia(t, x, u, 0.0)
         return x
+
+    def _start_inertia(self, t, x, u, c_now):
+        """Enter the inertia phase at t with the clutch capacity ``c_now`` (first control update now)."""
+        self.mode = INERTIA_PHASE
+        self.t_i0 = t
+        self.slip_i0 = x[0] - self.R[self.gear - 1] * x[1]
+        if self.slip_i0 == 0.0:
+            self.slip_i0 = self.slip0
+        self.C_a = self.C_b = c_now
+        self.t_c0 = self.t_next = t
+        self.integ = 0.0
+        if self.shift_control:
+            self._control(t, x, u)
+
+    def slip_target(self, t: float) -> float:
+        """Target slip of the inertia phase at time t (see "Inertia-phase control")."""
+        tau = (t - self.t_i0) / self.t_inertia
+        if tau >= 1.0:
+            return 0.0
+        fe = self.END_TAPER
+        r0 = 1.0 / (1.0 - 0.5 * fe)
+        if tau <= 1.0 - fe:
+            return self.slip_i0 * (1.0 - r0 * max(tau, 0.0))
+        return self.slip_i0 * r0 * (1.0 - tau) ** 2 / (2.0 * fe)
+
+    def _control(self, t, x, u):
+        """TCU control instant: new on-coming clutch capacity command (PI on the slip + feed-forward)."""
+        w_in = x[0]
+        slip = w_in - self.R[self.gear - 1] * x[1]
+        sgn = 1.0 if self.slip_i0 >= 0.0 else -1.0
+        ts = self.t_control
+        s_ref = self.slip_target(t)
+        rate_ref = (self.slip_target(t + ts) - s_ref) / ts
+        ff = sgn * (u["input.tau"] - self.d_in * w_in) - sgn * self.J_in * rate_ref
+        e = sgn * (slip - s_ref)
+        integ = self.integ + self.K_i * e * ts
+        raw = ff + self.K_p * e + integ
+        c = min(max(raw, self.clutch_min), self.clutch_capacity)
+        if (raw > self.clutch_capacity and e > 0.0) or (raw < self.clutch_min and e < 0.0):
+            integ = self.integ                        # anti-windup: hold the integral while saturated
+        self.C_a = self._capacity(t)
+        self.C_b = c
+        self.integ = integ
+        self.t_c0 = t
+        while self.t_next <= t + 1e-12:               # fixed grid t_i0 + k t_control
+            self.t_next += ts
 
     def _lock(self, t, x):
         """Plastic lock-up of the on-coming clutch: momentum-consistent projection; loss into E_loss."""
@@ -462,13 +590,15 @@ class AutomaticTransmission(Component):
         if mode == TORQUE_PHASE:
             # hand-over complete when the off-going clutch no longer carries torque
             if t - self.t_shift0 >= self.t_torque or self._offgoing_torque(t, x, u) * self.slip0 <= 0.0:
-                self.mode = INERTIA_PHASE
+                self._start_inertia(t, x, u, self._capacity(t))
             return x
         if mode == INERTIA_PHASE:
             slip = x[0] - self.R[self.gear - 1] * x[1]
             timeout = t - self.t_shift0 > 4.0 * (self.t_torque + self.t_inertia)
             if slip * self.slip0 <= 0.0 or abs(slip) <= 3.0 * self.slip_reg or timeout:
                 return self._lock(t, x)
+            if self.shift_control and t >= self.t_next - 1e-12:
+                self._control(t, x, u)
             return x
         if mode == LOCKED:
             R = self.R[self.gear - 1]
@@ -497,9 +627,15 @@ class AutomaticTransmission(Component):
         return self.SHIFT_SUBSTEP if self.mode in (TORQUE_PHASE, INERTIA_PHASE) else self.MAX_SUBSTEP
 
     # ------------------------------------------------------------------ dynamics
+    def _capacity(self, t):
+        """On-coming clutch capacity at t: torque-phase ramp, or the controller's piecewise-linear command."""
+        if self.mode == INERTIA_PHASE and self.shift_control:
+            s = (t - self.t_c0) / self.t_control
+            return self.C_b if s >= 1.0 else self.C_a + (self.C_b - self.C_a) * max(s, 0.0)
+        return self.C2 * _smoothstep((t - self.t_shift0) / self.t_torque)
+
     def _clutch(self, t, slip):
-        c = self.C2 * _smoothstep((t - self.t_shift0) / self.t_torque)
-        return c * math.tanh(slip / self.slip_reg)
+        return self._capacity(t) * math.tanh(slip / self.slip_reg)
 
     def _offgoing_torque(self, t, x, u):
         """Input-side torque the locked off-going clutch carries in the torque phase."""

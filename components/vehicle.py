@@ -24,6 +24,7 @@ from . import quantities as q
 from . import road_load as rl
 from . import tyre
 from .declare import Component, Input, Output, Parameter, ParameterError, RotationalPort, State
+from .jacobian import Pair, StiffJacobian
 
 #: Path curvature 1/R [1/m] (left turn positive). 1/m has no quantity in the shared table.
 CURVATURE = q.Quantity("Curvature", "1/m", {"m": -1})
@@ -168,7 +169,12 @@ class Vehicle(Component):
     half-plane (2.78 on the real axis, where these eigenvalues lie).
     """
 
-    MAX_SUBSTEP = 2e-3
+    #: The FMU adapter's default integrator: 1 = ROS2 with the stiff Jacobian of ``f_with_jacobian``
+    #: (``fmu_adapter.integrators``; L-stable: the sub-step follows accuracy, not the stiff tyre modes;
+    #: RK4, ``integrator`` 0, takes the ``substep_limit`` above).
+    INTEGRATOR = 1
+    #: Largest sub-step (the FMU's ``integrator_step`` default).
+    MAX_SUBSTEP = 5e-3
     #: No mode attributes (``discrete_update`` only checks): nothing to save to undo a step.
     MODES = ()
     DEFAULT_EXPERIMENT = {"start_time": 0.0, "stop_time": 10.0, "step_size": 1e-3}
@@ -415,8 +421,9 @@ class Vehicle(Component):
         return (math.hypot(cb - hf, yf), math.hypot(cb + hf, yf),
                 math.hypot(cb - hr, yr), math.hypot(cb + hr, yr))
 
-    def _evaluate(self, x, u):
-        """Everything f and g need, as a dict-free tuple (plain floats: fast)."""
+    def _evaluate(self, x, u, jacobian=False):
+        """Everything f and g need, as a dict-free tuple (plain floats: fast); the last element is the
+        ``StiffJacobian`` of ``f_with_jacobian`` with ``jacobian``, else only its ``pattern``."""
         v, s = x[0], x[1]
         r = self.r_w
         theta = u["grade"] + (self._profile_grade(s) if self.profile is not None else 0.0)
@@ -430,6 +437,10 @@ class Vehicle(Component):
         dk = [0.0] * 4
         phi = [0.0] * 4
         vg = [0.0] * 4
+        pattern = 0         # bits 0-3: brake i holds its wheel; bits 4-7: tyre i below its force peak
+        if jacobian:        # per wheel: d(rate)/d(w, kappa, v), d(phi)/d(w, kappa, v)
+            d_rate_w, d_rate_k, d_rate_v = [0.0] * 4, [0.0] * 4, [0.0] * 4
+            d_phi_w, d_phi_k, d_phi_v = [0.0] * 4, [0.0] * 4, [0.0] * 4
         for i in range(4):
             vi = lam[i] * v
             vg[i] = vi
@@ -446,7 +457,33 @@ class Vehicle(Component):
             p = mu[i] * (D * math.sin(C * math.atan(bk - E * (bk - math.atan(bk))))
                          + dn * sigma * rate * (1.0 - exc))
             fmax = mu[i] * peak
-            phi[i] = fmax if p > fmax else (-fmax if p < -fmax else p)
+            if p > fmax:
+                phi[i] = fmax
+            elif p < -fmax:
+                phi[i] = -fmax
+            else:
+                phi[i] = p
+                pattern |= 16 << i
+            if jacobian:
+                # the slip law's partials (the kink of max(|v_i|, |r w|) taken on its active side)
+                d_den_w = (r if rw > 0.0 else -r) if arw > avi else 0.0
+                d_den_v = 0.0 if arw > avi else (lam[i] if vi > 0.0 else -lam[i])
+                d_exc = (1.0 if k > 0.0 else -1.0) / (1.0 - krest) if krest < ak < 1.0 else 0.0
+                d_den_k = 0.0
+                if avi < tyre.V_SLIDE:      # the patch limiter
+                    d_den_k = tyre.V_PATCH * d_exc * (1.0 - avi / tyre.V_SLIDE)
+                    d_den_v -= tyre.V_PATCH * exc * (lam[i] if vi > 0.0 else -lam[i]) / tyre.V_SLIDE
+                d_rate_w[i] = (r - k * d_den_w) / sigma
+                d_rate_k[i] = -(den + k * d_den_k) / sigma
+                d_rate_v[i] = -(lam[i] + k * d_den_v) / sigma
+                if pattern & (16 << i):
+                    phi_arg = bk - E * (bk - math.atan(bk))
+                    d_arg = B * (1.0 - E + E / (1.0 + bk * bk))
+                    d_mf = D * math.cos(C * math.atan(phi_arg)) * C / (1.0 + phi_arg * phi_arg) * d_arg
+                    damp = dn * sigma * (1.0 - exc)
+                    d_phi_w[i] = mu[i] * damp * d_rate_w[i]
+                    d_phi_k[i] = mu[i] * (d_mf + damp * d_rate_k[i] - dn * sigma * rate * d_exc)
+                    d_phi_v[i] = mu[i] * damp * d_rate_v[i]
         # --- normal loads: static split + load transfer, solved with the (load-linear) tyre forces
         n_tot = self.m * rl.G * cos_t
         a_f = 0.5 * (lam[0] * phi[0] + lam[1] * phi[1])
@@ -490,9 +527,13 @@ class Vehicle(Component):
         cb = self.c_b
         p_trac = p_roll = p_brake = p_slip = 0.0
         f_body = 0.0
+        blocks = [] if jacobian else None
+        hub_diagonal = brake_v = slip_v = 0.0
+        trac_row = roll_row = brake_row = slip_row = ()
         for i in range(4):
             w = x[2 + i]
-            mr_i = r * rx[i] * math.tanh(r * w / V_ROLL_EPS)
+            th = math.tanh(r * w / V_ROLL_EPS)
+            mr_i = r * rx[i] * th
             mr[i] = mr_i
             t_other = taus[i] - r * fx[i] - mr_i
             other[i] = t_other
@@ -502,8 +543,31 @@ class Vehicle(Component):
                 t_b = cap
             elif t_b < -cap:
                 t_b = -cap
+            elif cap > 0.0:
+                pattern |= 1 << i
             tb[i] = t_b
             dw[i] = (t_other - t_b) / self.J_w
+            if jacobian:
+                d_mr_w = r * rx[i] * (1.0 - th * th) * r / V_ROLL_EPS
+                dfx_w, dfx_k, dfx_v = fz[i] * d_phi_w[i], fz[i] * d_phi_k[i], fz[i] * d_phi_v[i]
+                dto_w, dto_k, dto_v = -r * dfx_w - d_mr_w, -r * dfx_k, -r * dfx_v   # of t_other
+                iw, ik = 2 + i, 6 + i
+                if pattern & (1 << i):          # held: J_w dw/dt = -c_b w, the tyre torque cancels
+                    j_ww, j_wk, j_wv = -cb / self.J_w, 0.0, 0.0
+                    brake_row += ((iw, t_b + w * (dto_w + cb)), (ik, w * dto_k))
+                    brake_v += w * dto_v
+                else:
+                    j_ww, j_wk, j_wv = dto_w / self.J_w, dto_k / self.J_w, dto_v / self.J_w
+                    brake_row += ((iw, t_b),)
+                lf = lam[i] / self.m            # d(dv/dt)/d(F_x,i)
+                blocks.append(Pair(iw, ik, ((j_ww, j_wk), (d_rate_w[i], d_rate_k[i])),
+                                   (j_wv, d_rate_v[i]), (lf * dfx_w, lf * dfx_k)))
+                hub_diagonal += lf * dfx_v
+                slip_speed = r * w - vg[i]
+                trac_row += ((iw, taus[i]),)
+                roll_row += ((iw, mr_i + w * d_mr_w),)
+                slip_row += ((iw, r * fx[i] + slip_speed * dfx_w), (ik, slip_speed * dfx_k))
+                slip_v += -lam[i] * fx[i] + slip_speed * dfx_v
             p_trac += taus[i] * w
             p_roll += mr_i * w
             p_brake += t_b * w
@@ -515,14 +579,44 @@ class Vehicle(Component):
         deriv = [dv, v, dw[0], dw[1], dw[2], dw[3], dk[0], dk[1], dk[2], dk[3],
                  p_trac, p_drag, p_roll, p_brake, p_slip, p_grade]
         return (deriv, theta, vg, fx, fz, tb, mr, other, caps, f_drag, f_grade,
-                p_trac, p_drag, p_roll, p_brake, p_slip, p_grade)
+                p_trac, p_drag, p_roll, p_brake, p_slip, p_grade,
+                self._stiff_jacobian(blocks, hub_diagonal, v, vw, f_drag, f_grade,
+                                     (trac_row, roll_row, brake_row + ((0, brake_v),),
+                                      slip_row + ((0, slip_v),)), pattern) if jacobian else pattern)
+
+    def _stiff_jacobian(self, pairs, hub_diagonal, v, v_wind, f_drag, f_grade, rows, pattern):
+        """The ``StiffJacobian`` of ``f_with_jacobian`` from the per-wheel parts ``_evaluate`` found,
+        with the energy accumulators' rows (traction, drag, roll, brake, slip, grade power)."""
+        k_drag = self.C_road if self.road_load_model == 2 else self.k_aero
+        drag_slope = 2.0 * k_drag * abs(v + v_wind)
+        hub_diagonal -= drag_slope / self.m
+        trac, roll, brake, slip = rows
+        drag = ((0, f_drag + drag_slope * v),)
+        tails = ((10, trac), (11, drag), (12, roll), (13, brake), (14, slip), (15, ((0, f_grade),)))
+        return StiffJacobian(tuple(pairs), 0, hub_diagonal, tails, pattern)
 
     def f(self, t, x, u):
         return self._evaluate(x, u)[0]
 
+    def f_with_jacobian(self, t, x, u, jacobian=True):
+        """``(f, StiffJacobian)``: the derivatives and, for the adapter's ROS2
+        (``fmu_adapter.integrators``), the stiff part of the Jacobian: per wheel the 2 x 2 block of
+        its speed and its tyre's slip state, d(dw_i/dt, dkappa_i/dt)/d(w_i, kappa_i) (the tyre
+        spring and carcass damping on the wheel, the slip relaxation, a holding brake's rate
+        -c_b / J_w), and each block's coupling with the body speed v (the hub): the carcass damping
+        force ``d_n sigma dkappa/dt`` acts on the body and on the wheel alike, so the body takes part
+        in the stiff mode (without it ROS2 at 2 ms is 1e-2 off in speed over 2 s of cruise; with
+        it 1e-4). Left out: the load transfer's dependence on the tyre forces (it couples the wheels,
+        which the arrowhead cannot hold; leaving it out everywhere keeps ROS2 at 2e-8 m/s of RK4 over a
+        2 s cruise, where putting in only each tyre's own share made it 1e-4) and the rolling
+        resistance's dependence on load and speed (slow). The ``pattern`` bits: which brakes hold their wheel, which tyres are below their force
+        peak. ``jacobian=False``: ``(f, pattern)`` only."""
+        e = self._evaluate(x, u, jacobian)
+        return e[0], e[-1]
+
     def g(self, t, x, u):
         (deriv, theta, vg, fx, fz, tb, mr, _, _, f_drag, f_grade,
-         p_trac, p_drag, p_roll, p_brake, p_slip, p_grade) = self._evaluate(x, u)
+         p_trac, p_drag, p_roll, p_brake, p_slip, p_grade, _) = self._evaluate(x, u)
         v = x[0]
         out = {
             "speed": v, "acceleration": deriv[0], "distance": x[1], "grade_angle": theta,

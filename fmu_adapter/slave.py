@@ -32,6 +32,8 @@ from components import quantities as q
 from components.declare import Component, ParameterError
 
 from . import description
+from .integrators import NAMES as INTEGRATOR_NAMES
+from .integrators import RK4, ROS2, rk4, ros2
 
 _VARIABLE_TYPES = {"real": Real, "integer": Integer, "boolean": Boolean, "string": String}
 
@@ -83,6 +85,7 @@ class ComponentSlave(Fmi2Slave):
         self.default_experiment = DefaultExperiment(exp["start_time"], exp["stop_time"], exp["step_size"])
         self._params = {p.name: p.default for p in cls.PARAMETERS}
         self._params["integrator_step"] = float(getattr(cls, "MAX_SUBSTEP", 1e-3))
+        self._params["integrator"] = int(getattr(cls, "INTEGRATOR", RK4))
         self._inputs = cls.default_inputs()
         self._input_decl = [(i.name, i.min, i.max) for i in cls.all_inputs()]
         self._states_set = {}
@@ -107,10 +110,14 @@ class ComponentSlave(Fmi2Slave):
                       self._param_getter(p.name), self._param_setter(p.name))
             if p.kind == "real":
                 self._declarations[p.name] = (p.quantity, p.min, p.max)
-        self._add(Real, "integrator_step", "Largest RK4 sub-step inside a communication step",
+        self._add(Real, "integrator_step", "Largest integrator sub-step inside a communication step",
                   Fmi2Causality.parameter, Fmi2Variability.fixed,
-                  self._param_getter("integrator_step"), self._param_setter("integrator_step"))
+                  self._param_getter("integrator_step"), self._adapter_param_setter("integrator_step"))
         self._declarations["integrator_step"] = (q.TIME, 1e-9, math.inf)
+        methods = ", ".join(f"{k} {name}" for k, name in INTEGRATOR_NAMES.items())
+        self._add(Integer, "integrator", f"Integrator of the states: {methods}",
+                  Fmi2Causality.parameter, Fmi2Variability.fixed,
+                  self._param_getter("integrator"), self._adapter_param_setter("integrator"))
         for i in cls.all_inputs():
             self._add(Real, i.name, i.description, Fmi2Causality.input, Fmi2Variability.continuous,
                       self._input_getter(i.name), self._input_setter(i.name))
@@ -142,6 +149,23 @@ class ComponentSlave(Fmi2Slave):
                 self._retune(name, value)
             self._outputs = None
         return set_param
+
+    def _adapter_param_setter(self, name):
+        """``integrator`` and ``integrator_step``: the adapter's own parameters (no model rebuild)."""
+        def set_param(value):
+            self._params[name] = value
+            self._model_error = self._integrator_problem()
+            if self._model_error:
+                self._fail(self._model_error)
+        return set_param
+
+    def _integrator_problem(self):
+        method, cls = self._params["integrator"], self.component
+        if method == RK4 or (method == ROS2 and hasattr(cls, "f_with_jacobian")):
+            return None
+        offers = "0 (RK4) and 1 (ROS2)" if hasattr(cls, "f_with_jacobian") else \
+            "only 0 (RK4): it supplies no stiff Jacobian (f_with_jacobian)"
+        return f"parameter 'integrator' = {method!r}: {cls.__name__} offers {offers}"
 
     def _input_getter(self, name):
         return lambda: self._inputs[name]
@@ -194,7 +218,7 @@ class ComponentSlave(Fmi2Slave):
             return False
         model, u = self._model, self._inputs
         saved = (list(self._x), model.snapshot_modes() if self._has_modes else None)
-        x = integrate_step(model, t, h, self._x, u, self._params["integrator_step"])
+        x = integrate_step(model, t, h, self._x, u, self._params["integrator_step"], self._params["integrator"])
         problem = self._bad_state(x)
         if problem is None:
             self._x, self._time, self._outputs = x, t + h, None
@@ -210,6 +234,10 @@ class ComponentSlave(Fmi2Slave):
     def _build_model(self) -> bool:
         cls = self.component
         params = {p.name: self._params[p.name] for p in cls.PARAMETERS}
+        self._model_error = self._integrator_problem()
+        if self._model_error:
+            self._fail(self._model_error)
+            return False
         try:
             self._model = cls(**params)
         except (ParameterError, ValueError, TypeError) as exc:
@@ -312,39 +340,35 @@ class ComponentSlave(Fmi2Slave):
         return description.complete(root, self._declarations, self._dependencies)
 
 
-def integrate_step(model, t, h, x, u, h_max):
-    """One communication step of ``model`` with the inputs ``u`` held: ``discrete_update`` then one RK4
-    sub-step, repeated; each sub-step is at most ``h_max`` and at most ``model.substep_limit(t, x, u)``
-    where the component defines one
-    (re-evaluated after each ``discrete_update``, so a mode that becomes stiff mid-step gets short
-    sub-steps from there on). Equal sub-steps while the limit does not change."""
+def integrate_step(model, t, h, x, u, h_max, method=None):
+    """One communication step of ``model`` with the inputs ``u`` held: ``discrete_update`` then one
+    integrator sub-step, repeated (``fmu_adapter.integrators``; ``method`` None: the component's
+    ``INTEGRATOR``, as the FMU does by default). Each sub-step is at most ``h_max``;
+    with RK4 also at most ``model.substep_limit(t, x, u)`` where the component defines one (its
+    stiffest mode; re-evaluated after each ``discrete_update``, so a mode that becomes stiff
+    mid-step gets short sub-steps from there on). ROS2 (``method`` 1) needs no such limit: it
+    damps the stiff modes that ``model.f_with_jacobian`` supplies; a sub-step over which a
+    non-smooth law of the component switches branch is taken with RK4 sub-steps instead. Equal
+    sub-steps while the limit does not change."""
+    if method is None:
+        method = getattr(model, "INTEGRATOR", RK4)
     t_end = t + h
     tk = t
-    limit = getattr(model, "substep_limit", None)
+    limit = getattr(model, "substep_limit", None) if method == RK4 else None
     while True:
         x = model.discrete_update(tk, x, u)
         rest = t_end - tk
         step = h_max if limit is None else min(h_max, limit(tk, x, u))
         n = max(1, math.ceil(rest / step - 1e-9))
         dt = rest / n
-        x = _rk4(model.f, tk, x, u, dt)
+        if method == RK4:
+            x = rk4(model.f, tk, x, u, dt)
+        else:
+            x_new = ros2(model.f_with_jacobian, tk, x, u, dt)
+            x = x_new if x_new is not None else integrate_step(model, tk, dt, x, u, h_max, RK4)
         if n == 1:
             return x
         tk += dt
-
-
-def _rk4(f, t, x, u, dt):
-    """One classical Runge-Kutta step with the inputs held (plain floats: fast for small systems)."""
-    n = len(x)
-    if n == 0:
-        return x
-    h2 = 0.5 * dt
-    k1 = f(t, x, u)
-    k2 = f(t + h2, [x[i] + h2 * k1[i] for i in range(n)], u)
-    k3 = f(t + h2, [x[i] + h2 * k2[i] for i in range(n)], u)
-    k4 = f(t + dt, [x[i] + dt * k3[i] for i in range(n)], u)
-    h6 = dt / 6.0
-    return [x[i] + h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]) for i in range(n)]
 
 
 def _describe(cls) -> str:

@@ -259,7 +259,7 @@ def open_diff_torque_difference(dif, w_left, w_right):
     wH = 0.5 * (w_left + w_right)
     wB = 0.5 * a2 * (w_left - w_right)
     c_side = dif.T_side                      # mu_side = 0: no load-dependent part
-    vr2 = stable_v_reg(dif.w_reg, 0.5 * a2 * a2 * dif.T_spider + c_side, dif.J_diff, dif.MAX_SUBSTEP)
+    vr2 = stable_v_reg(dif.w_reg, 0.5 * a2 * a2 * dif.T_spider + c_side, dif.J_diff, dif.FRICTION_STEP)
     t_P = coulomb_viscous(wB, dif.T_spider, dif.d_spider, vr2)
     t_SL = coulomb_viscous(w_left - wH, c_side, dif.d_side, vr2)
     t_SR = coulomb_viscous(w_right - wH, c_side, dif.d_side, vr2)

@@ -16,7 +16,8 @@ from components.converter import DEFAULT_CK_TABLE, TorqueConverter, TorqueConver
 from components.declare import ParameterError
 from components.engine import MapEngine, MeanValueEngine, RPM
 from components import maps
-from fmu_adapter.slave import _rk4, integrate_step
+from fmu_adapter.integrators import rk4
+from fmu_adapter.slave import integrate_step
 
 H = 1e-3
 BOTH = [TorqueConverter, TorqueConverterCK]
@@ -148,8 +149,8 @@ def _stall_speed(engine, conv, throttle, t_end=3.0):
     for k in range(int(round(t_end / H))):
         t = k * H
         ue = {"throttle": throttle, "vacuum_booster_flow": 0.0, "crankshaft.tau": tau}
-        x = _rk4(engine.f, t, x, ue, H)
-        xc = _rk4(conv.f, t, xc, _u(w, 0.0), H)
+        x = rk4(engine.f, t, x, ue, H)
+        xc = rk4(conv.f, t, xc, _u(w, 0.0), H)
         w = engine.g(t + H, x, ue)["crankshaft.w"]
         tau = conv.g(t + H, xc, _u(w, 0.0))["pump.tau"]
     return w, engine.g(t_end, x, ue)["brake_torque"], conv.g(t_end, xc, _u(w, 0.0))
@@ -231,9 +232,9 @@ def _engine_converter_turbine(conv, lockup, t_end, J_t=0.08, load=0.0, throttle=
         oc = conv.g(t, xc, uc)
         ue = {"throttle": throttle, "crankshaft.tau": oc["pump.tau"]}
         ui = {"flange_a.tau": oc["turbine.tau"], "flange_b.tau": load}
-        xe = _rk4(eng.f, t, xe, ue, H)
-        xc = _rk4(conv.f, t, xc, uc, H)
-        xi = _rk4(inertia.f, t, xi, ui, H)
+        xe = rk4(eng.f, t, xe, ue, H)
+        xc = rk4(conv.f, t, xc, uc, H)
+        xi = rk4(inertia.f, t, xi, ui, H)
         we, wt = xe[0], xi[1]
         log.append((t + H, we, wt, oc))
     return log
@@ -391,7 +392,7 @@ def _converter_energy_residual(conv, n_sub):
         wt = wp - (10.0 if t < 1.0 else (30.0 if t < 2.0 else 2.0)) * math.cos(5.0 * t) ** 2
         u = _u(wp, wt, min(1.0, t / 0.3) if t < 2.5 else 0.0)
         for j in range(n_sub):
-            x = _rk4(f, t + j * H / n_sub, x, u, H / n_sub)
+            x = rk4(f, t + j * H / n_sub, x, u, H / n_sub)
     o = conv.g(3.0, x[:2], u)
     return x[2] - x[3] - o["energy_loss"] - (o["potential_energy"] - e0), x[2], o["energy_loss"]
 

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 import pytest
-from fmu_adapter.slave import _rk4 as rk4
+from fmu_adapter.integrators import RK4, rk4
 from fmu_adapter.slave import integrate_step
 from fmu_harness import FmuInstance
 from scipy.integrate import solve_ivp
@@ -132,8 +132,9 @@ def jacobi(comps, conns, drives, t_end, h=1e-3, record=None):
             us[b][v] = fn(t)
         for n, c in comps.items():
             h_max = getattr(c, "MAX_SUBSTEP", 1e-3)
-            if hasattr(c, "substep_limit"):     # sub-steps as the FMU adapter takes them
-                xs[n] = integrate_step(c, t, h, xs[n], us[n], h_max)
+            if hasattr(c, "substep_limit"):     # sub-steps as the FMU adapter takes them with RK4, which
+                # resolves the shafts' modes (ROS2, the FMU default, damps them): the coupling error alone
+                xs[n] = integrate_step(c, t, h, xs[n], us[n], h_max, RK4)
                 continue
             m = max(1, math.ceil(h / h_max - 1e-9))
             dt, x = h / m, xs[n]

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from components.driver import Driver
-from fmu_adapter.slave import _rk4
+from fmu_adapter.integrators import rk4
 
 CYCLES = Path(__file__).resolve().parents[1] / "scenarios" / "cycles"
 
@@ -32,7 +32,7 @@ def drive(driver, car, target, t_end, h=0.01):
         t = k * h
         u = {"target_speed": target(t), "vehicle_speed": v, "target_speed_ahead": target(t + driver.t_preview)}
         y = driver.g(t, x, u)
-        x = _rk4(driver.f, t, x, u, h)
+        x = rk4(driver.f, t, x, u, h)
         v = max(0.0, v + h * car.accel(v, y["accelerator"], y["brake"], h))
         trace.append((t, target(t), v, y))
     return trace

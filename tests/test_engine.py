@@ -1,7 +1,7 @@
 """Physics tests of the engines (components/engine.py): MODELS.md 4.1 and 4.2, seed 001.
 
 Most tests call the physics classes directly and step them with the adapter's
-RK4 (``fmu_adapter.slave._rk4``) at the 1 ms communication step, which is what
+RK4 (``fmu_adapter.integrators.rk4``) at the 1 ms communication step, which is what
 the FMU does. "Held speed" means an ideal dynamometer: the speed derivative is set to
 zero (the engine's own inertia plays no role), which isolates the manifold and
 delay dynamics.
@@ -18,7 +18,7 @@ from components.declare import ParameterError
 from components.engine import (DEFAULT_SPEEDS_RPM, DEFAULT_THROTTLES, MapEngine, MeanValueEngine, RPM,
                                default_torque_map, pressure_ratio_influence, throttle_characteristic)
 from components import maps
-from fmu_adapter.slave import _rk4
+from fmu_adapter.integrators import rk4
 
 H = 1e-3
 
@@ -48,7 +48,7 @@ def held_speed_run(engine, rpm, throttle, t_end, x=None):
     ts, outs = [], []
     for k in range(int(round(t_end / H))):
         t = k * H
-        x = _rk4(f_held, t, x, _inputs(throttle(t)), H)
+        x = rk4(f_held, t, x, _inputs(throttle(t)), H)
         ts.append(t + H)
         outs.append(engine.g(t + H, x, held(x, _inputs(throttle(t + H)))))
     return ts, outs, x
@@ -185,12 +185,12 @@ def _engine_on_dyno(engine, w_set, throttle, t_end, dyno_kp=50.0, dyno_ki=2000.0
         o = engine.g(t, xe, ue)
         p_prev, w_prev, work, angle, w0 = o["brake_power"], w, 0.0, 0.0, w
         for j in range(substeps):
-            xe = _rk4(engine.f, t + j * dt, xe, ue, dt)
+            xe = rk4(engine.f, t + j * dt, xe, ue, dt)
             o = engine.g(t + (j + 1) * dt, xe, ue)
             work += 0.5 * (p_prev + o["brake_power"]) * dt
             angle += 0.5 * (w_prev + o["crankshaft.w"]) * dt
             p_prev, w_prev = o["brake_power"], o["crankshaft.w"]
-        xd = _rk4(dyno.f, t, xd, ud, H)
+        xd = rk4(dyno.f, t, xd, ud, H)
         w = o["crankshaft.w"]
         log.append((t, w0, w, work, angle, tau))
         tau = dyno.g(t + H, xd, {"flange.w": w, "w_set": w_set(t + H)})["flange.tau"]
@@ -235,7 +235,7 @@ def test_idle_control_holds_idle_at_zero_throttle_and_survives_a_load_step(cls):
     speeds = []
     for k in range(9000):
         t = k * H
-        x = _rk4(e.f, t, x, _inputs(0.0, 20.0 if t >= 5.0 else 0.0), H)
+        x = rk4(e.f, t, x, _inputs(0.0, 20.0 if t >= 5.0 else 0.0), H)
         speeds.append(x[k_w] / RPM)
     # Coasts down from 1500 rpm to idle with no throttle and no load, and holds it.
     assert speeds[4999] == pytest.approx(750.0, abs=15.0)
@@ -415,7 +415,7 @@ def test_fmu_matches_the_physics_class_and_takes_a_map_file_relative_to_resource
     e = MeanValueEngine()
     x = e.initial_state()
     for k in range(300):
-        x = _rk4(e.f, k * H, x, _inputs(20.0, 30.0), H)
+        x = rk4(e.f, k * H, x, _inputs(20.0, 30.0), H)
     assert res["crankshaft.w"][-1] == pytest.approx(x[1], rel=1e-12)
     assert res["manifold_pressure"][-1] == pytest.approx(x[0], rel=1e-12)
     # A file path relative to the FMU's resources/ folder (where the components package lives).
@@ -453,10 +453,10 @@ def test_energy_outputs_close_the_crankshaft_balance(cls):
     for k in range(1200):
         t = k * H
         ue = _inputs(0.0 if t < 0.2 else (60.0 if t < 0.7 else 20.0), tau)
-        x = _rk4(e.f, t, x, ue, H)
+        x = rk4(e.f, t, x, ue, H)
         w1 = e.g(t + H, x, ue)["crankshaft.w"]
         work_load += tau * 0.5 * (w + w1) * H
-        xd = _rk4(dyno.f, t, xd, {"flange.w": w, "w_set": w_set(t)}, H)
+        xd = rk4(dyno.f, t, xd, {"flange.w": w, "w_set": w_set(t)}, H)
         w = w1
         tau = dyno.g(t + H, xd, {"flange.w": w, "w_set": w_set(t + H)})["flange.tau"]
     o = e.g(1.2, x, ue)
@@ -494,8 +494,8 @@ def _held_on_dyno(e, throttle, t_end=1.0, z0=None):
         t = k * H
         o = e.g(t, x, _inputs(throttle, tau))
         rows.append((t, o["brake_torque"], o["idle_valve"], o["crankshaft.w"]))
-        x = _rk4(e.f, t, x, _inputs(throttle, tau), H)
-        xd = _rk4(dyno.f, t, xd, {"flange.w": w, "w_set": w_set}, H)
+        x = rk4(e.f, t, x, _inputs(throttle, tau), H)
+        xd = rk4(dyno.f, t, xd, {"flange.w": w, "w_set": w_set}, H)
         w = x[1]
         tau = dyno.g(t + H, xd, {"flange.w": w, "w_set": w_set})["flange.tau"]
     return rows
@@ -574,7 +574,7 @@ def test_coast_down_from_a_start_at_speed_falls_to_idle_quickly_and_does_not_sta
     assert x[6] == pytest.approx(MeanValueEngine().initial_state()[6], rel=1e-12)
     speeds = []
     for k in range(5000):
-        x = _rk4(e.f, k * H, x, _inputs(0.0, 0.0), H)
+        x = rk4(e.f, k * H, x, _inputs(0.0, 0.0), H)
         speeds.append(x[1] / RPM)
     assert min(speeds[:1000]) < 760.0
     assert min(speeds) > 500.0

@@ -129,7 +129,7 @@ def test_dynamometer_holds_an_inertia_driven_by_a_constant_torque():
     At steady state the dyno absorbs exactly the drive torque at exactly w_set
     (integral action), so its reading equals the applied torque.
     """
-    from fmu_adapter.slave import _rk4
+    from fmu_adapter.integrators import rk4
 
     inertia, dyno = benches.Inertia(J=0.2, d=0.0), benches.Dynamometer(k_p=5.0, k_i=50.0)
     xi, xd = inertia.initial_state(), dyno.initial_state()
@@ -139,7 +139,7 @@ def test_dynamometer_holds_an_inertia_driven_by_a_constant_torque():
         ud = {"flange.w": xi[1], "w_set": w_set}
         load = dyno.g(t, xd, ud)["flange.tau"]
         ui = {"flange_a.tau": tau, "flange_b.tau": load}
-        xi, xd = _rk4(inertia.f, t, xi, ui, h), _rk4(dyno.f, t, xd, ud, h)
+        xi, xd = rk4(inertia.f, t, xi, ui, h), rk4(dyno.f, t, xd, ud, h)
     reading = dyno.g(10.0, xd, {"flange.w": xi[1], "w_set": w_set})["torque"]
     assert xi[1] == pytest.approx(w_set, rel=1e-6)
     assert reading == pytest.approx(tau, rel=1e-6)

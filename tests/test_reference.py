@@ -1,8 +1,8 @@
 """Co-simulation against the monolithic reference (issue 7): scenario 1 at its default step.
 
 The reference (cosim.monolithic: the same physics classes in one Radau solve, rtol 1e-8, mode
-changes located to 1 us) reaches 100 km/h at 11.29995 s; at 1e-9 the time moves by 2e-7 s
-(docs/reference.md), so it is exact for these tolerances.
+changes located to 1 us) reaches 100 km/h at 10.81167 s (docs/reference.md: at 1e-9 the time
+moves by ~2e-7 s), so it is exact for these tolerances.
 """
 from __future__ import annotations
 
@@ -37,7 +37,7 @@ def test_wot_launch_at_the_default_step_agrees_with_the_reference(reference):
     assert 10.0 < t_ref < 12.5                       # a 3.8 L V6 mid-size car: ~11 s to 100 km/h
     c = compare(WOT, sc.algorithm.step, reference, NAMES)
     assert not c.error
-    # 0-100 km/h time within 1 % (measured: -1.0 ms, 0.009 %)
+    # 0-100 km/h time within 1 % (measured: +0.09 ms, 0.001 %)
     assert abs(c.stop_time_error[text]) < 0.01 * t_ref
     # speed within 0.5 % of 100 km/h over the whole run (measured 0.0049 m/s, 0.018 %)
     assert c.max_error["car.speed"] < 0.005 * 100 / 3.6
@@ -46,14 +46,14 @@ def test_wot_launch_at_the_default_step_agrees_with_the_reference(reference):
     sel = (ref["car.speed"] > 10 / 3.6) & (ref["time"] <= cs["time"][-1])
     v_cs = np.interp(ref["time"][sel], cs["time"], cs["car.speed"])
     assert np.max(np.abs(v_cs / ref["car.speed"][sel] - 1.0)) < 0.005
-    # engine speed (shifts included) within 1 % of its peak (measured 11.8 rpm, 0.27 %)
+    # engine speed (shifts included) within 1 % of its peak (measured 8.8 rpm)
     assert c.max_error["engine.speed_rpm"] < 0.01 * c.scale["engine.speed_rpm"]
 
 
 @pytest.mark.slow
 def test_error_is_first_order_in_the_step(reference):
-    """Gauss-Seidel with zero-order hold: halving the step halves the 0-100 time error (measured
-    -2.46, -1.04, -0.33 ms at 2, 1, 0.5 ms: ratios 0.42, 0.32)."""
-    (text, _), = reference.stop_events
-    errors = [abs(compare(WOT, h, reference, NAMES, stop_time=None).stop_time_error[text]) for h in (2e-3, 1e-3)]
-    assert 0.2 < errors[1] / errors[0] < 0.65
+    """Gauss-Seidel with zero-order hold: halving the step halves the largest speed error over the run
+    (measured 0.0101, 0.0049, 0.0025 m/s at 2, 1, 0.5 ms: ratios 0.48, 0.52). (The 0-100 km/h time's
+    error is no measure of the order: it is a sum of errors of both signs, +0.90, +0.09, -0.07 ms.)"""
+    errors = [compare(WOT, h, reference, NAMES, stop_time=None).max_error["car.speed"] for h in (2e-3, 1e-3)]
+    assert 0.35 < errors[1] / errors[0] < 0.65

@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 import pytest
-from fmu_adapter.slave import _rk4 as rk4
+from fmu_adapter.integrators import rk4
 from fmu_harness import FmuInstance
 
 from components.declare import ParameterError
