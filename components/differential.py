@@ -100,16 +100,10 @@ _ALL = ("input.w", "left.w", "right.w")
 _STIFF_STATES = (0, 1, 2, 3, 4)
 
 
-def _comb(*terms):
-    """sum of c * v over the (c, v) terms: a linear combination of 5-vectors of partials."""
-    a0 = a1 = a2 = a3 = a4 = 0.0
-    for c, v in terms:
-        a0 += c * v[0]
-        a1 += c * v[1]
-        a2 += c * v[2]
-        a3 += c * v[3]
-        a4 += c * v[4]
-    return (a0, a1, a2, a3, a4)
+def _on_sides(g):
+    """A gradient on (phi_drive, sigma, delta, phi_left, phi_right) -> on the states (phi_drive, w_L, w_R,
+    phi_left, phi_right): sigma = (w_L + w_R)/2, delta = (w_L - w_R)/2."""
+    return (g[0], 0.5 * (g[1] + g[2]), 0.5 * (g[1] - g[2]), g[3], g[4])
 
 
 def _fastest_eigenvalue(damping_rate: float, omega: float) -> float:
@@ -267,6 +261,7 @@ class BevelDifferential(Component):
                        + 0.5 * self.T_housing_bearing / self.w_reg) / amb
         self._om_c = math.sqrt((0.5 * a1 * a1 * self.k_drive + 0.5 * (self.k_left + self.k_right)) / amb)
         self._amb = amb
+        self._spider_row = ((1, 0.5 * a2), (2, -0.5 * a2))     # d(spider angle)/dt = w_BEV
 
     def substep_limit(self, t, x, u) -> float:
         """Largest RK4 sub-step with every eigenvalue mu inside h |mu| <= 2.1 (RK4's region reaches 2.78
@@ -370,60 +365,71 @@ class BevelDifferential(Component):
 
     def _jacobian(self, s):
         """d f / d(phi_drive, w_L, w_R, phi_left, phi_right) at the state ``_solve`` described in ``s``:
-        the chain rule through ``_solve`` (checked against forward differences in the tests)."""
+        the chain rule through ``_solve`` (checked against forward differences in the tests). The
+        partials of the internal quantities are written on (phi_drive, sigma, delta) with sigma =
+        (w_L + w_R)/2 (the housing speed) and delta = (w_L - w_R)/2 (the differential mode), where
+        they are sparse; d/dw_L = (d/dsigma + d/ddelta)/2, d/dw_R = (d/dsigma - d/ddelta)/2."""
         a1, a2, A, B, det = self.a1, self.a2, self.A, self.B, self.det
         vr, vr2, m_in = self.w_reg, s["vr2"], s["m_in"]
         wD, wH, wB, sL = s["wD"], s["wH"], s["wB"], s["sL"]
         sgn = 1.0 if m_in > 0.0 else (-1.0 if m_in < 0.0 else 0.0)
         h = 0.5 * a1
-        # partials of the kinematics, the shaft torques and the friction laws (5-vectors)
-        d_wH, d_wB, d_sL = (0.0, 0.5, 0.5, 0.0, 0.0), (0.0, 0.5 * a2, -0.5 * a2, 0.0, 0.0), (0.0, 0.5, -0.5, 0.0, 0.0)
-        d_wD = (0.0, h, h, 0.0, 0.0)
-        d_min = (self.k_drive, -self.d_drive * h, -self.d_drive * h, 0.0, 0.0)
-        d_mL = (0.0, self.d_left, 0.0, self.k_left, 0.0)
-        d_mR = (0.0, 0.0, self.d_right, 0.0, self.k_right)
+        kd, dd = self.k_drive, self.d_drive
+        # m_in = (kd, -dd a1, 0); each friction law: its slope on its speed plus its load term on m_in
         th = math.tanh(wD / vr)
         c_D = self.T_pinion_bearing + (1.0 - self.eta_mesh) * abs(m_in)
-        d_tD = _comb((c_D * (1.0 - th * th) / vr + self.d_pinion, d_wD), (th * (1.0 - self.eta_mesh) * sgn, d_min))
+        sD, tDm = c_D * (1.0 - th * th) / vr + self.d_pinion, th * (1.0 - self.eta_mesh) * sgn
         th = math.tanh(wH / vr)
-        d_tH = _comb((self.T_housing_bearing * (1.0 - th * th) / vr + self.d_housing, d_wH))
+        sH = self.T_housing_bearing * (1.0 - th * th) / vr + self.d_housing
         d_c_side = 0.5 * self.mu_side * a1 * sgn
         # vr2 = max(w_reg, (a2^2 T_spider / 2 + c_side) FRICTION_STEP / J_diff): load-dependent where widened
         d_vr2 = d_c_side * self.FRICTION_STEP / self.J_diff if vr2 > vr else 0.0
         th = math.tanh(wB / vr2)
         sech2 = 1.0 - th * th
-        d_tP = _comb((self.T_spider * sech2 / vr2 + self.d_spider, d_wB),
-                     (-self.T_spider * wB * sech2 / (vr2 * vr2) * d_vr2, d_min))
+        sP, Pm = self.T_spider * sech2 / vr2 + self.d_spider, -self.T_spider * wB * sech2 / (vr2 * vr2) * d_vr2
         th = math.tanh(sL / vr2)
         sech2 = 1.0 - th * th
-        d_tSL = _comb((s["c_side"] * sech2 / vr2 + self.d_side, d_sL),
-                      (th * d_c_side - s["c_side"] * sL * sech2 / (vr2 * vr2) * d_vr2, d_min))
-        d_fr = _comb((0.5 * a2, d_tP), (1.0, d_tSL))            # t_SR = -t_SL (sR = -sL, odd law)
-        d_base = _comb((h, d_min), (-h, d_tD), (-0.5, d_tH))
-        d_qL = _comb((1.0, d_base), (-1.0, d_mL), (-1.0, d_fr))
-        d_qR = _comb((1.0, d_base), (-1.0, d_mR), (1.0, d_fr))
+        c_side = s["c_side"]
+        sS, Sm = c_side * sech2 / vr2 + self.d_side, th * d_c_side - c_side * sL * sech2 / (vr2 * vr2) * d_vr2
+        # on (phi_drive, sigma, delta): t_D, t_H, t_P, t_SL, then fr = a2/2 t_P + t_SL and base
+        tD = (tDm * kd, sD * a1 - tDm * dd * a1, 0.0)
+        tP = (Pm * kd, -Pm * dd * a1, sP * a2)
+        tS = (Sm * kd, -Sm * dd * a1, sS)
+        fr = (0.5 * a2 * tP[0] + tS[0], 0.5 * a2 * tP[1] + tS[1], 0.5 * a2 * tP[2] + tS[2])
+        base = (h * kd - h * tD[0], -h * dd * a1 - h * tD[1] - 0.5 * sH, 0.0)
+        dL, dR, kL, kR = self.d_left, self.d_right, self.k_left, self.k_right
+        # q_L = base - m_L - fr, q_R = base - m_R + fr on (phi_drive, sigma, delta, phi_left, phi_right)
+        qL = (base[0] - fr[0], base[1] - fr[1] - dL, -fr[2] - dL, -kL, 0.0)
+        qR = (base[0] + fr[0], base[1] + fr[1] - dR, fr[2] + dR, 0.0, -kR)
         variant, f_lsd = self.variant, s["f_lsd"]
-        d_f = (0.0,) * 5
+        df = None
         if variant == "open":
-            d_aL, d_aR = _comb((A / det, d_qL), (-B / det, d_qR)), _comb((A / det, d_qR), (-B / det, d_qL))
+            cL, cR = (A / det, -B / det), (-B / det, A / det)
         elif variant == "divided":
-            d_aL, d_aR = _comb((1.0 / (A + B), d_qL)), _comb((1.0 / (A + B), d_qR))
+            cL, cR = (1.0 / (A + B), 0.0), (0.0, 1.0 / (A + B))
         elif variant == "locked" or self.stuck:
-            d_aL = d_aR = _comb((0.5 / (A + B), d_qL), (0.5 / (A + B), d_qR))
-        else:                                               # limited slip, slipping
-            d_f = _comb((0.5 * self.kappa * a1 * sgn * self.slip_dir, d_min))
-            d_aL = _comb((A / det, d_qL), (-(A + B) / det, d_f), (-B / det, d_qR))
-            d_aR = _comb((A / det, d_qR), (-B / det, d_qL), ((A + B) / det, d_f))
-        rows = ((0.0, -h, -h, 0.0, 0.0), d_aL, d_aR, (0.0, 1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0, 0.0))
-        # the loss power's row: p_D + p_H + p_P + p_S + p_lsd + p_shaft
-        d_loss = _comb((wD, d_tD), (s["t_D"], d_wD), (wH, d_tH), (s["t_H"], d_wH), (wB, d_tP), (s["t_P"], d_wB),
-                       (2.0 * sL, d_tSL), (2.0 * s["t_SL"], d_sL),
-                       (-2.0 * self.d_drive * s["dth_p"], d_wD),
-                       (2.0 * self.d_left * s["dthL"], (0.0, 1.0, 0.0, 0.0, 0.0)),
-                       (2.0 * self.d_right * s["dthR"], (0.0, 0.0, 1.0, 0.0, 0.0)))
-        if variant == "limited_slip" and not self.stuck:
-            d_loss = _comb((1.0, d_loss), (s["wL"] - s["wR"], d_f), (f_lsd, (0.0, 1.0, -1.0, 0.0, 0.0)))
-        tails = ((5, tuple(zip(_STIFF_STATES, d_wB))), (6, tuple(zip(_STIFF_STATES, d_loss))))
+            cL = cR = (0.5 / (A + B), 0.5 / (A + B))
+        else:                                               # limited slip, slipping: q_L - f, q_R + f
+            cL, cR = (A / det, -B / det), (-B / det, A / det)
+            k_f = 0.5 * self.kappa * a1 * sgn * self.slip_dir
+            df = (k_f * kd, -k_f * dd * a1, 0.0, 0.0, 0.0)
+            qL = tuple(a - b for a, b in zip(qL, df))
+            qR = tuple(a + b for a, b in zip(qR, df))
+        aL = tuple(cL[0] * a + cL[1] * b for a, b in zip(qL, qR))
+        aR = tuple(cR[0] * a + cR[1] * b for a, b in zip(qL, qR))
+        # the loss power p_D + p_H + p_P + p_S + p_lsd + p_shaft on (phi_drive, sigma, delta)
+        t_D, t_H, t_P, t_SL = s["t_D"], s["t_H"], s["t_P"], s["t_SL"]
+        loss = [wD * tD[0] + wB * tP[0] + 2.0 * sL * tS[0],
+                wD * tD[1] + t_D * a1 + wH * sH + t_H + wB * tP[1] + 2.0 * sL * tS[1]
+                - 2.0 * dd * s["dth_p"] * a1 + 2.0 * dL * s["dthL"] + 2.0 * dR * s["dthR"],
+                wB * tP[2] + t_P * a2 + 2.0 * sL * tS[2] + 2.0 * t_SL
+                + 2.0 * dL * s["dthL"] - 2.0 * dR * s["dthR"], 0.0, 0.0]
+        if df is not None:
+            loss = [a + (s["wL"] - s["wR"]) * b for a, b in zip(loss, df)]
+            loss[2] += 2.0 * f_lsd
+        rows = ((0.0, -h, -h, 0.0, 0.0), _on_sides(aL), _on_sides(aR),
+                (0.0, 1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0, 0.0))
+        tails = ((5, self._spider_row), (6, tuple(zip(_STIFF_STATES, _on_sides(loss)))))
         return StiffJacobian((), None, 0.0, tails, 0, (_STIFF_STATES, rows))
 
     def discrete_update(self, t, x, u):

@@ -150,10 +150,14 @@ class Vehicle(Component):
     **Co-simulation**: the wheels are inertias (output w, take tau). Coupled explicitly
     at h = 1 ms to a half shaft of stiffness k = 10000 N m/rad in the differential:
     omega h = sqrt(k / J_w) h = sqrt(10000 / 0.82) * 1e-3 = 0.11 << 1. The stiff tyre
-    dynamics (tyre-spring / wheel mode ~ 35 Hz, slip relaxation up to ~300 1/s, the brake's
-    holding zone 2000 1/s) stay inside this FMU, integrated with RK4 in sub-steps of at most
-    ``substep_limit`` = 2 / |lambda|max, from a bound of the fastest eigenvalue at the
-    actual state. Per wheel, the wheel speed and the slip state form a 2x2 block with the
+    dynamics (tyre-spring / wheel mode ~ 35 Hz, slip relaxation up to ~300 1/s, the carcass
+    damping on the wheel ~1200 1/s, the brake's holding zone 2000 1/s) stay inside this FMU.
+    By default it integrates them with the adapter's ROS2 (``INTEGRATOR``: linearly implicit,
+    L-stable, with the stiff Jacobian of ``f_with_jacobian``), whose sub-step follows accuracy
+    alone (``MAX_SUBSTEP`` 5 ms; the drive cycles step the car every 10 ms in one ROS2 step: seen
+    from the half shafts, a wheel on its tyre is a damped, not a stiff, load). With RK4
+    (parameter ``integrator`` = 0) the sub-steps are at most ``substep_limit`` = 2 / |lambda|max,
+    from a bound of the fastest eigenvalue at the actual state. Per wheel, the wheel speed and the slip state form a 2x2 block with the
     tyre-damping rate on the wheel ``a = r^2 F_z,max mu d_n / J_w`` (F_z,max: the axle's
     static share plus full load transfer; plus the brake's holding rate where the wheel
     may be held: a brake applied and ``c_b |w|`` below the brake capacity plus the largest

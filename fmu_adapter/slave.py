@@ -6,8 +6,10 @@ A component's slave is two lines (written by ``build_fmus.py``)::
         component = components.benches.Inertia
 
 The slave registers the declared variables, integrates the states over each
-communication step with fixed-step RK4 sub-steps (inputs held over the
-step; sub-step at most ``integrator_step``), and never lets an exception
+communication step with fixed sub-steps (inputs held over the step; sub-step at
+most ``integrator_step``) of RK4 or, for a component that supplies its stiff
+Jacobian, the linearly implicit ROS2 (parameter ``integrator``, default the
+component's ``INTEGRATOR``; ``fmu_adapter.integrators``), and never lets an exception
 reach pythonfmu's C++ layer (which would turn it into ``fmi2Fatal``): bad
 input, bad parameters, a non-finite result or a blown-up state give
 ``fmi2Discard`` with a log message naming the instance, the component, the

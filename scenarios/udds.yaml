@@ -18,7 +18,10 @@ description: >
   cycle against the drive shaft). Communication step 2 ms: the largest stable step of the
   driveline's explicit couplings (docs/reference.md: 3 ms already creates energy at the
   drive shaft in 4th gear); the driver steps every 10th step (20 ms: a pedal update rate
-  well above a human's; the trace error is the same as at 2 ms). The co-simulation's error
+  well above a human's; the trace error is the same as at 2 ms) and the car every 5th (10 ms,
+  one ROS2 step of its own integrator: its wheels sit on the tyres' carcass damping, so the
+  half shafts against them are a slow, overdamped coupling, not a stiff one; over the first
+  300 s the fuel and the trace error are the same as with the car at 2 ms, docs/performance.md). The co-simulation's error
   at 2 ms against the monolithic reference is in docs/reference.md. The driver's look-ahead
   input is not used: reading the cycle ahead (lead: 0.5 or 1 s) made the trace error
   worse with this feed-forward (docs/powertrain_scenarios.md). Run: ptcosim run
@@ -28,7 +31,7 @@ components:
   converter: {fmu: TorqueConverter, parameters: {lockup_stiffness: 1500 N.m/rad, lockup_damping: 10 N.m.s/rad}}
   gearbox: {fmu: AutomaticTransmission}
   diff: {fmu: BevelDifferential}
-  car: {fmu: Vehicle, parameters: {road_load_model: 2}}
+  car: {fmu: Vehicle, step_multiple: 5, parameters: {road_load_model: 2, integrator_step: 10 ms}}
   driver:
     fmu: Driver
     step_multiple: 10
