@@ -26,6 +26,14 @@ The model, reflected to the axle, with the component defaults (as ``scenarios/an
 
 Each "FMU" holds its inputs over the step and integrates exactly (matrix exponential); outputs are
 read after the step with the inputs held, as in ``cosim.algorithms.Stepper.advance``.
+
+A second table tries a coupling the master does not have yet, *shadow inertias* (``shadow_step_map``):
+each compliance FMU (the converter's lock-up damper C, the differential's drive shaft D) also
+integrates a copy of the inertia on each side of its spring (its inertia J and its "free"
+acceleration from every other torque on it, held over the step: two more variables per port, which
+the inertia FMU would publish), so the spring-inertia mode is solved inside one FMU; it publishes
+its torque's mean over the step, and the inertia FMUs step after it with those means (compliances
+first, then inertias). The car stays Jacobi (its wheels sit on the damped tyres).
 """
 from __future__ import annotations
 
@@ -191,6 +199,57 @@ def step_map(p, h, groups, extrap=0, rk4=0, refresh=False):
     return M
 
 
+def shadow_step_map(p, h, shadow_c=True, shadow_d=True):
+    """One macro step of the shadow-inertia coupling (module docstring) on z = [w1, q_c, w2, q_d, w3,
+    q_h, w4, u, w5, T_c, T_d, T_h] (the states and the published torques). Without ``shadow_c`` /
+    ``shadow_d`` that FMU couples as in Jacobi (inputs from the published values, the end value
+    published), the inertias then using its torque of the step before."""
+    J1, J2, J3 = p["J1"], p["J2"], p["J3"]
+    kc, dc, eg = p["k_c"], p["d_c"], p["e_g"]
+    kd, dd, kh, dh, em = p["k_d"], p["d_d"], p["k_h"], p["d_h"], p["e_m"]
+    fs = {f[0]: f for f in fmus(p)}
+    # C with shadows: [q_c, w1s, w2s, integral of T_c]; input: G's free acceleration (without T_c)
+    phi_c, gam_c = disc(np.array([[0, 1, -1, 0], [-kc / J1, -dc / J1, dc / J1, 0],
+                                  [eg * kc / J2, eg * dc / J2, -eg * dc / J2, 0], [kc, dc, -dc, 0]], float),
+                        np.array([[0], [0], [1], [0]], float), h)
+    # D with a shadow of G: [q_d, w3, q_h, w2s, integral of T_d]; inputs: G's free acceleration
+    # (without T_d), the wheel speed w4
+    phi_d, gam_d = disc(np.array([[0, -1, 0, 1, 0],
+                                  [em * kd / J3, (-em * dd - dh) / J3, -kh / J3, em * dd / J3, 0],
+                                  [0, 1, 0, 0, 0],
+                                  [-kd / J2, dd / J2, 0, -dd / J2, 0],
+                                  [kd, -dd, 0, dd, 0]], float),
+                        np.array([[0, 0], [0, dh / J3], [0, -1], [1, 0], [0, 0]], float), h)
+    _, A_d, B_d, C_d, D_d, _, _ = fs["D"]
+    phi_d0, gam_d0 = disc(A_d, B_d, h)
+    _, A_v, B_v, _, _, _, _ = fs["V"]
+    phi_v, gam_v = disc(A_v, B_v, h)
+
+    def one(z):
+        w1, qc, w2, qd, w3, qh, w4, u, w5, tc, td, th = z
+        if shadow_c:
+            zc = phi_c @ np.array([qc, w1, w2, 0.0]) + gam_c @ np.array([-td / J2])
+            qc_n, tc_n = zc[0], zc[3] / h
+        else:
+            qc_n = qc + h * (w1 - w2)
+            tc_n = kc * qc_n + dc * (w1 - w2)
+        if shadow_d:
+            zd = phi_d @ np.array([qd, w3, qh, w2, 0.0]) + gam_d @ np.array([eg * tc / J2, w4])
+            qd_n, w3_n, qh_n, td_n = zd[0], zd[1], zd[2], zd[4] / h
+        else:
+            xd = phi_d0 @ np.array([qd, w3, qh]) + gam_d0 @ np.array([w2, w4])
+            qd_n, w3_n, qh_n = xd
+            td_n = (C_d @ xd + D_d @ np.array([w2, w4]))[0]
+        th_n = kh * qh_n + dh * (w3_n - w4)
+        tc_use = tc_n if shadow_c else tc
+        td_use = td_n if shadow_d else td
+        xv = phi_v @ np.array([w4, u, w5]) + gam_v @ np.array([th])
+        return np.array([w1 - h * tc_use / J1, qc_n, w2 + h * (eg * tc_use - td_use) / J2, qd_n, w3_n, qh_n,
+                         xv[0], xv[1], xv[2], tc_n, td_n, th_n])
+
+    return np.column_stack([one(e) for e in np.eye(12)])
+
+
 def equivalent(M, h, lam_ref):
     """Eigenvalue of M whose log/h is nearest lam_ref; returns (lam_eq, spectral radius)."""
     mu = np.linalg.eigvals(M)
@@ -231,6 +290,29 @@ def main():
                 l, _ = equivalent(M, h, l0)
                 cells.append("%+.2f / %+.1f" % (100 * (l.imag / l0.imag - 1), 100 * (l.real / l0.real - 1)))
         print(f"| {name} | " + " | ".join(cells) + " |")
+    print()
+    print("Shadow inertias (not in the master yet), on the tip-in's 5000 N m/rad damper and on the drive")
+    print("cycles' 1500 N m/rad, 10 N m s/rad; steps to 16 ms; Jacobi for comparison:")
+    steps = (1e-3, 2e-3, 4e-3, 6e-3, 8e-3, 10e-3, 16e-3)
+    print("| scheme | " + " | ".join(f"{h * 1e3:g} ms" for h in steps) + " |")
+    print("|---|" + "---|" * len(steps))
+    cycles = dict(P, k_c=1500 * n_e**2, d_c=(10 + 5) * n_e**2)
+    for label, p in (("tip-in", P), ("cycles", cycles)):
+        l0, _ = shuffle_eig(monolithic(p))
+        for name, build in (("shadows in C and D", lambda h: shadow_step_map(p, h)),
+                            ("shadow in D only", lambda h: shadow_step_map(p, h, shadow_c=False)),
+                            ("shadow in C only", lambda h: shadow_step_map(p, h, shadow_d=False)),
+                            ("Jacobi, refresh C", lambda h: step_map(p, h, [ORDER], refresh=["C"]))):
+            cells = []
+            for h in steps:
+                M = build(h)
+                rho = rho_nonzero(M)
+                if rho > 1 + 1e-9:
+                    cells.append("**unstable** (rho %.2f)" % rho)
+                else:
+                    l, _ = equivalent(M, h, l0)
+                    cells.append("%+.2f / %+.1f" % (100 * (l.imag / l0.imag - 1), 100 * (l.real / l0.real - 1)))
+            print(f"| {label}: {name} | " + " | ".join(cells) + " |")
     # first-order estimate of the sweep's frequency error: extra inertia -d_c h on the driveline side
     Ja = P["J1"] + P["J2"] + P["J3"]; Jb = P["J4"] + P["J5"]
     for h in (0.5e-3, 1e-3, 2e-3):
