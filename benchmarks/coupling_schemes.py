@@ -259,11 +259,25 @@ def equivalent(M, h, lam_ref):
     return lam[i], np.max(np.abs(mu))
 
 
+def rho_nonzero(M):
+    """Spectral radius of the step map without its eigenvalues at 1 (the rigid-body positions)."""
+    mu = np.linalg.eigvals(M)
+    mu = mu[np.abs(mu - 1) > 1e-7]
+    return np.max(np.abs(mu))
+
+
+def cell(M, h, lam_ref):
+    """'frequency error % / decay error %' of the shuffle under step map M, or its instability."""
+    rho = rho_nonzero(M)
+    if rho > 1 + 1e-9:
+        return "**unstable** (rho %.2f)" % rho
+    lam, _ = equivalent(M, h, lam_ref)
+    return "%+.2f / %+.1f" % (100 * (lam.imag / lam_ref.imag - 1), 100 * (lam.real / lam_ref.real - 1))
+
+
 def main():
     ls, _ = shuffle_eig(monolithic(P))
     print("exact (linear, drive): f = %.3f Hz, decay = %.3f 1/s" % (ls.imag / 2 / np.pi, -ls.real))
-    def rho_nonzero(M):
-        mu = np.linalg.eigvals(M); mu = mu[np.abs(mu - 1) > 1e-7]; return np.max(np.abs(mu))
     rows = [("Jacobi (current), refresh C", [["E", "C", "G", "D", "V"]], ["C"]),
             ("Jacobi, no refresh", [["E", "C", "G", "D", "V"]], []),
             ("sweep E>C>G>D>V, refresh C (experiment)", [["E"], ["C"], ["G"], ["D"], ["V"]], ["C"]),
@@ -280,15 +294,7 @@ def main():
     for name, g, ref in rows:
         p = dict(P, d_c=0.0) if "d_c=0" in name else P
         l0, _ = shuffle_eig(monolithic(p))
-        cells = []
-        for h in (0.5e-3, 1e-3, 2e-3, 3e-3, 4e-3, 5e-3):
-            M = step_map(p, h, g, refresh=ref)
-            rho = rho_nonzero(M)
-            if rho > 1 + 1e-9:
-                cells.append("**unstable** (rho %.2f)" % rho)
-            else:
-                l, _ = equivalent(M, h, l0)
-                cells.append("%+.2f / %+.1f" % (100 * (l.imag / l0.imag - 1), 100 * (l.real / l0.real - 1)))
+        cells = [cell(step_map(p, h, g, refresh=ref), h, l0) for h in (0.5e-3, 1e-3, 2e-3, 3e-3, 4e-3, 5e-3)]
         print(f"| {name} | " + " | ".join(cells) + " |")
     print()
     print("Shadow inertias (not in the master yet), on the tip-in's 5000 N m/rad damper and on the drive")
@@ -303,16 +309,7 @@ def main():
                             ("shadow in D only", lambda h: shadow_step_map(p, h, shadow_c=False)),
                             ("shadow in C only", lambda h: shadow_step_map(p, h, shadow_d=False)),
                             ("Jacobi, refresh C", lambda h: step_map(p, h, [ORDER], refresh=["C"]))):
-            cells = []
-            for h in steps:
-                M = build(h)
-                rho = rho_nonzero(M)
-                if rho > 1 + 1e-9:
-                    cells.append("**unstable** (rho %.2f)" % rho)
-                else:
-                    l, _ = equivalent(M, h, l0)
-                    cells.append("%+.2f / %+.1f" % (100 * (l.imag / l0.imag - 1), 100 * (l.real / l0.real - 1)))
-            print(f"| {label}: {name} | " + " | ".join(cells) + " |")
+            print(f"| {label}: {name} | " + " | ".join(cell(build(h), h, l0) for h in steps) + " |")
     # first-order estimate of the sweep's frequency error: extra inertia -d_c h on the driveline side
     Ja = P["J1"] + P["J2"] + P["J3"]; Jb = P["J4"] + P["J5"]
     for h in (0.5e-3, 1e-3, 2e-3):
