@@ -124,7 +124,8 @@ the other components' outputs at every right-hand side, discrete mode changes (g
 clutch lock-up) are located to 1 us by bisection on the dense output and the solver restarts
 there. So the difference is the co-simulation's error: the explicit coupling at the
 communication step (inputs held over a step, Gauss-Seidel order) and the FMUs' own fixed-step
-RK4 sub-steps. Its own accuracy is shown per scenario (the same solve at 1e-9).
+sub-steps (RK4; ROS2 in the vehicle and the differential). Its own accuracy is shown per scenario
+(the same solve at 1e-9).
 
 Columns: wall time of the co-simulation run (the whole run: loading, FMU instantiation, the
 stepping); the error of each stop condition's time (the co-simulation's crossing is interpolated

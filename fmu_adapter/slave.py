@@ -96,6 +96,7 @@ class ComponentSlave(Fmi2Slave):
         self._model = None
         self._outputs = None
         self._model_error = None
+        self._integrator_error = None
         self._declarations = {}
         self._dependencies = {o.name: o.depends_on for o in cls.all_outputs()}
         # Only components with discrete modes need them saved to undo a failed step.
@@ -156,9 +157,9 @@ class ComponentSlave(Fmi2Slave):
         """``integrator`` and ``integrator_step``: the adapter's own parameters (no model rebuild)."""
         def set_param(value):
             self._params[name] = value
-            self._model_error = self._integrator_problem()
-            if self._model_error:
-                self._fail(self._model_error)
+            self._integrator_error = self._integrator_problem()
+            if self._integrator_error:
+                self._fail(self._integrator_error)
         return set_param
 
     def _integrator_problem(self):
@@ -211,8 +212,8 @@ class ComponentSlave(Fmi2Slave):
     def _step(self, t, h):
         if self._model is None and not self._build_model():
             return False
-        if self._model_error:
-            self._fail(self._model_error)
+        if self._model_error or self._integrator_error:
+            self._fail(self._model_error or self._integrator_error)
             return False
         bad = self._bad_input()
         if bad:
@@ -236,10 +237,6 @@ class ComponentSlave(Fmi2Slave):
     def _build_model(self) -> bool:
         cls = self.component
         params = {p.name: self._params[p.name] for p in cls.PARAMETERS}
-        self._model_error = self._integrator_problem()
-        if self._model_error:
-            self._fail(self._model_error)
-            return False
         try:
             self._model = cls(**params)
         except (ParameterError, ValueError, TypeError) as exc:
@@ -323,6 +320,7 @@ class ComponentSlave(Fmi2Slave):
         self._x, self._time, self._inputs = state["x"], state["time"], state["inputs"]
         self._params, self._model = state["params"], state["model"]
         self._model_error, self._states_set = state["model_error"], state["states_set"]
+        self._integrator_error = self._integrator_problem()
         self._outputs = None
 
     @staticmethod
