@@ -17,9 +17,12 @@ description: >
   5000 N.m/rad default is a stiff clutch, which at this step falls into a 66 Hz stick-slip
   cycle against the drive shaft). Communication step 2 ms: the largest stable step of the
   driveline's explicit couplings (docs/reference.md: 3 ms already creates energy at the
-  drive shaft in 4th gear); the driver steps every 10th step (20 ms: a pedal update rate
-  well above a human's; the trace error is the same as at 2 ms) and the car every 5th (10 ms,
-  one ROS2 step of its own integrator: its wheels sit on the tyres' carcass damping, so the
+  drive shaft in 4th gear); the driver and the car step every 5th step. The driver's 10 ms
+  is a pedal update rate well above a human's; against the monolithic reference (which
+  evaluates the driver continuously) it leaves 0.042 m/s (0.29 %) of speed error over the
+  first 120 s, where 20 ms left 0.076 m/s (0.52 %, mostly at the launch: the hold brake's
+  release time) and 2 ms 0.018 m/s. The car's 10 ms is one ROS2 step of its own integrator
+  (its wheels sit on the tyres' carcass damping, so the
   half shafts against them are a slow, overdamped coupling, not a stiff one; over the first
   300 s the fuel and the trace error are the same as with the car at 2 ms, docs/performance.md). The co-simulation's error
   at 2 ms against the monolithic reference is in docs/reference.md. The driver's look-ahead
@@ -34,7 +37,7 @@ components:
   car: {fmu: Vehicle, step_multiple: 5, parameters: {road_load_model: 2, integrator_step: 10 ms}}
   driver:
     fmu: Driver
-    step_multiple: 10
+    step_multiple: 5
     parameters: {mass: 1700 kg, road_load_A: 158.13 N, road_load_B: 2.1483, road_load_C: 0.40510,
                  F_drive_max: 6000 N, F_brake_max: 18405 N, k_p: 1.0, k_i: 0.1, t_filter: 0.5 s,
                  v_standstill: 0.1 m/s, hold_brake: 0.3}
