@@ -19,6 +19,7 @@ step is undone).
 from __future__ import annotations
 
 import copy
+import ctypes
 import hashlib
 import math
 import pickle
@@ -39,11 +40,18 @@ from .integrators import RK4, ROS2, rk4, ros2
 
 _VARIABLE_TYPES = {"real": Real, "integer": Integer, "boolean": Boolean, "string": String}
 
-#: Extra references to each slave module's ``__dict__``. pythonfmu 0.7.0's C++
-#: ``findClass()`` calls ``Py_DECREF`` on the borrowed dict of the slave module
-#: once per ``fmi2Instantiate`` (and re-executes the module each time); without
-#: this the second instance in a process crashes (FMI_NOTES.md).
-_SLAVE_MODULE_DICTS = []
+#: pythonfmu 0.7.0's C++ ``findClass()`` calls ``Py_DECREF`` on the borrowed dict of the
+#: slave module once per ``fmi2Instantiate`` (and re-executes the module each time); without
+#: a compensating reference the second instance in a process crashes (FMI_NOTES.md). The
+#: compensation is a bare ``Py_IncRef`` per execution of the slave class statement: a
+#: reference that nothing holds, so that the dict's count stays equal to its holders. (Until
+#: this session the extra references were held in a list; the count still fell one short per
+#: instantiation, and clearing that list at interpreter exit freed the dict while references
+#: remained: "corrupted double-linked list" at exit in 5 of 15 runs of the full
+#: ``scenarios/make_plots.py``.)
+_incref = ctypes.pythonapi.Py_IncRef
+_incref.argtypes = [ctypes.py_object]
+_incref.restype = None
 
 def _bundle_digest() -> str:
     """Digest of the ``components`` and ``fmu_adapter`` packages as imported (the copy that runs)."""
@@ -76,7 +84,7 @@ class ComponentSlave(Fmi2Slave):
         # The slave module being executed is in sys.modules: keep its namespace alive.
         module = sys.modules.get(cls.__module__)
         if module is not None:
-            _SLAVE_MODULE_DICTS.append(module.__dict__)
+            _incref(module.__dict__)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
