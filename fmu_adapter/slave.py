@@ -44,11 +44,10 @@ _VARIABLE_TYPES = {"real": Real, "integer": Integer, "boolean": Boolean, "string
 #: slave module once per ``fmi2Instantiate`` (and re-executes the module each time); without
 #: a compensating reference the second instance in a process crashes (FMI_NOTES.md). The
 #: compensation is a bare ``Py_IncRef`` per execution of the slave class statement: a
-#: reference that nothing holds, so that the dict's count stays equal to its holders. (Until
-#: this session the extra references were held in a list; the count still fell one short per
-#: instantiation, and clearing that list at interpreter exit freed the dict while references
-#: remained: "corrupted double-linked list" at exit in 5 of 15 runs of the full
-#: ``scenarios/make_plots.py``.)
+#: reference that nothing holds, so that the dict's count stays at least its holders (measured:
+#: 3 counts for 2 references after five instances). Extra references held in a list, as before,
+#: left 3 counts for 8 references: the list's own entries were among the references the
+#: decrefs removed.
 _incref = ctypes.pythonapi.Py_IncRef
 _incref.argtypes = [ctypes.py_object]
 _incref.restype = None
