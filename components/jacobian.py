@@ -4,7 +4,8 @@ A component that offers ``f_with_jacobian(t, x, u) -> (f, StiffJacobian)`` can b
 with the FMU adapter's ROS2 (``fmu_adapter.integrators``), which needs only the columns of the
 stiff states, in one of two forms: an arrowhead (2 x 2 blocks on disjoint pairs of states, a
 wheel and its tyre's slip state, all coupled to one hub state, the body speed: analytic, cheap)
-or one dense block (``numerical``: forward differences, one ``f`` per stiff state). Either way
+or one dense block (the differential's exact Jacobian; ``numerical`` builds one by forward
+differences, one ``f`` per stiff state, which the tests use as the reference). Either way
 with the rows of the other states on the stiff columns (``tails``: the energy accumulators
 ``dE/dt = P(x)``), so that the energy books follow the damped stiff modes as the states do.
 """

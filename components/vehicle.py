@@ -551,6 +551,7 @@ class Vehicle(Component):
                 pattern |= 1 << i
             tb[i] = t_b
             dw[i] = (t_other - t_b) / self.J_w
+            slip_speed = r * w - vg[i]
             if jacobian:
                 d_mr_w = r * rx[i] * (1.0 - th * th) * r / V_ROLL_EPS
                 dfx_w, dfx_k, dfx_v = fz[i] * d_phi_w[i], fz[i] * d_phi_k[i], fz[i] * d_phi_v[i]
@@ -567,7 +568,6 @@ class Vehicle(Component):
                 blocks.append(Pair(iw, ik, ((j_ww, j_wk), (d_rate_w[i], d_rate_k[i])),
                                    (j_wv, d_rate_v[i]), (lf * dfx_w, lf * dfx_k)))
                 hub_diagonal += lf * dfx_v
-                slip_speed = r * w - vg[i]
                 trac_row += ((iw, taus[i]),)
                 roll_row += ((iw, mr_i + w * d_mr_w),)
                 slip_row += ((iw, r * fx[i] + slip_speed * dfx_w), (ik, slip_speed * dfx_k))
@@ -575,7 +575,7 @@ class Vehicle(Component):
             p_trac += taus[i] * w
             p_roll += mr_i * w
             p_brake += t_b * w
-            p_slip += fx[i] * (r * w - vg[i])
+            p_slip += fx[i] * slip_speed
             f_body += lam[i] * fx[i]
         dv = (f_body - f_drag - f_grade) / self.m
         p_drag = f_drag * v
@@ -609,12 +609,12 @@ class Vehicle(Component):
         spring and carcass damping on the wheel, the slip relaxation, a holding brake's rate
         -c_b / J_w), and each block's coupling with the body speed v (the hub): the carcass damping
         force ``d_n sigma dkappa/dt`` acts on the body and on the wheel alike, so the body takes part
-        in the stiff mode (without it ROS2 at 2 ms is 1e-2 off in speed over 2 s of cruise; with
-        it 1e-4). Left out: the load transfer's dependence on the tyre forces (it couples the wheels,
-        which the arrowhead cannot hold; leaving it out everywhere keeps ROS2 at 2e-8 m/s of RK4 over a
-        2 s cruise, where putting in only each tyre's own share made it 1e-4) and the rolling
-        resistance's dependence on load and speed (slow). The ``pattern`` bits: which brakes hold their wheel, which tyres are below their force
-        peak. ``jacobian=False``: ``(f, pattern)`` only."""
+        in the stage matrix (without it ROS2 at 2 ms is 8e-2 m/s off RK4 after 2 s of cruise; with it
+        2e-8). Left out: the load transfer's dependence on the tyre forces (it couples the wheels,
+        which the arrowhead cannot hold; putting in only each tyre's own share made the cruise error
+        1e-4 m/s) and the rolling resistance's dependence on load and speed (slow). The ``pattern``
+        bits: which brakes hold their wheel, which tyres are below their force peak.
+        ``jacobian=False``: ``(f, pattern)`` only."""
         e = self._evaluate(x, u, jacobian)
         return e[0], e[-1]
 

@@ -69,6 +69,10 @@ def ros2(f_with_jacobian, t, x, u, dt):
     return [x[i] + a * k1[i] + b * k2[i] for i in range(n)]
 
 
+def _singular(where: str) -> ArithmeticError:
+    return ArithmeticError(f"singular implicit stage matrix (I - gamma h J) at {where}")
+
+
 class _StageMatrix:
     """``(I - c J)``, factored once per step (a Schur complement on the hub; LU with partial
     pivoting of a dense block), solved for each stage."""
@@ -84,7 +88,7 @@ class _StageMatrix:
             a, b, cc, d = 1.0 - c * j11, -c * j12, -c * j21, 1.0 - c * j22
             det = a * d - b * cc
             if det == 0.0 or not math.isfinite(det):
-                raise ArithmeticError(f"singular implicit stage matrix (I - gamma h J) at states {p.i}, {p.j}")
+                raise _singular(f"states {p.i}, {p.j}")
             inv = (d / det, -b / det, -cc / det, a / det)
             # A^-1 times the hub column, and the hub row, of (I - c J)
             ci, cj = -c * p.to_hub[0], -c * p.to_hub[1]
@@ -93,7 +97,7 @@ class _StageMatrix:
             schur -= ri * yi + rj * yj
             pairs.append((p.i, p.j, inv, yi, yj, ri, rj))
         if hub is not None and (schur == 0.0 or not math.isfinite(schur)):
-            raise ArithmeticError(f"singular implicit stage matrix (I - gamma h J) at the hub state {hub}")
+            raise _singular(f"the hub state {hub}")
         self.pairs, self.hub, self.schur, self.tails, self.c = pairs, hub, schur, jac.tails, c
         self.dense = _DenseLU(jac.dense[0], jac.dense[1], c) if jac.dense is not None else None
 
@@ -144,7 +148,7 @@ class _DenseLU:
                 if abs(a[i][k]) > best:
                     p, best = i, abs(a[i][k])
             if best == 0.0 or not math.isfinite(best):
-                raise ArithmeticError(f"singular implicit stage matrix (I - gamma h J) at state {indices[k]}")
+                raise _singular(f"state {indices[k]}")
             if p != k:
                 a[k], a[p] = a[p], a[k]
                 perm[k], perm[p] = perm[p], perm[k]

@@ -89,6 +89,25 @@ def test_ros2_damps_a_stiff_mode_that_rk4_cannot_step():
     assert abs(rk4(m.f, 0.0, [3.0, 0.0], {}, h)[0]) > 1e6
 
 
+def _as_matrix(jac, n):
+    """The n x n matrix a ``StiffJacobian`` stands for (repeated tail entries add up, as in the solve)."""
+    m = np.zeros((n, n))
+    hub = jac.hub
+    if hub is not None:
+        m[hub, hub] = jac.hub_diagonal
+    for p in jac.pairs:
+        m[np.ix_([p.i, p.j], [p.i, p.j])] = p.block
+        if hub is not None:
+            m[[p.i, p.j], hub] = p.to_hub
+            m[hub, [p.i, p.j]] = p.from_hub
+    if jac.dense is not None:
+        m[np.ix_(jac.dense[0], jac.dense[0])] = jac.dense[1]
+    for k, row in jac.tails:
+        for j, value in row:
+            m[k, j] += value
+    return m
+
+
 def test_the_stage_solve_is_the_matrix_inverse():
     """``_StageMatrix.solve`` = numpy's solve of (I - c J) for an arrowhead with tails and a dense block."""
     rng = random.Random(3)
@@ -101,16 +120,7 @@ def test_the_stage_solve_is_the_matrix_inverse():
     dense_rows = tuple(tuple(rng.uniform(-400, 400) for _ in dense_idx) for _ in dense_idx)
     tails = ((9, ((1, 2.0), (6, -3.0), (0, 0.5))), (11, ((2, 1.5),)))
     jac = StiffJacobian(pairs, 0, -20.0, tails, 0, (dense_idx, dense_rows))
-    full = np.zeros((n, n))
-    full[0, 0] = jac.hub_diagonal
-    for p in pairs:
-        full[np.ix_([p.i, p.j], [p.i, p.j])] = p.block
-        full[[p.i, p.j], 0] = p.to_hub
-        full[0, [p.i, p.j]] = p.from_hub
-    full[np.ix_(dense_idx, dense_idx)] = dense_rows
-    for k, row in tails:
-        for j, value in row:
-            full[k, j] = value
+    full = _as_matrix(jac, n)
     rhs = [rng.uniform(-1, 1) for _ in range(n)]
     expected = np.linalg.solve(np.eye(n) - c * full, rhs)
     assert _StageMatrix(jac, c).solve(list(rhs)) == pytest.approx(list(expected), rel=1e-10, abs=1e-12)
@@ -145,21 +155,8 @@ def test_vehicle_stiff_jacobian_matches_forward_differences():
     for _ in range(200):
         x, u = _vehicle_state(rng, veh)
         f0, jac = veh.f_with_jacobian(0.0, x, u)
-        fd = numerical(veh.f, 0.0, x, u, tuple(range(10)), f0)
-        full = np.zeros((16, 16))
-        full[np.ix_(fd.dense[0], fd.dense[0])] = fd.dense[1]
-        for k, row in fd.tails:
-            for j, value in row:
-                full[k, j] = value
-        mine = np.zeros((16, 16))
-        mine[0, 0] = jac.hub_diagonal
-        for p in jac.pairs:
-            mine[np.ix_([p.i, p.j], [p.i, p.j])] = p.block
-            mine[[p.i, p.j], 0] = p.to_hub
-            mine[0, [p.i, p.j]] = p.from_hub
-        for k, row in jac.tails:
-            for j, value in row:
-                mine[k, j] += value
+        full = _as_matrix(numerical(veh.f, 0.0, x, u, tuple(range(10)), f0), 16)
+        mine = _as_matrix(jac, 16)
         scale = np.abs(full).max(axis=1, keepdims=True) + 1.0
         worst = max(worst, float((np.abs(mine - full) / scale)[mine != 0.0].max()))
     assert worst < 1e-4, worst
