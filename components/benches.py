@@ -7,6 +7,7 @@ prescribed wheel speeds).
 from __future__ import annotations
 
 from . import quantities as q
+from . import shadow
 from .declare import Component, Input, Output, Parameter, RotationalPort, State
 
 
@@ -93,8 +94,8 @@ class Inertia(Component):
     """
 
     PORTS = (
-        RotationalPort("flange_a", "in", "w", "driving side"),
-        RotationalPort("flange_b", "out", "w", "driven side"),
+        RotationalPort("flange_a", "in", "w", "driving side", shadow=True, shadow_depends_on=("flange_b.tau",)),
+        RotationalPort("flange_b", "out", "w", "driven side", shadow=True, shadow_depends_on=("flange_a.tau",)),
     )
     PARAMETERS = (
         Parameter("J", 0.1, "Moment of inertia", q.INERTIA, 1e-9, 1e6),
@@ -112,7 +113,10 @@ class Inertia(Component):
 
     def g(self, t, x, u):
         w = x[1]
-        return {"flange_a.w": w, "flange_b.w": w, "kinetic_energy": 0.5 * self.J * w * w}
+        drag = self.d * w
+        return {"flange_a.w": w, "flange_b.w": w, "kinetic_energy": 0.5 * self.J * w * w,
+                "flange_a.J": self.J, "flange_a.a": (-u["flange_b.tau"] - drag) / self.J,
+                "flange_b.J": self.J, "flange_b.a": (u["flange_a.tau"] - drag) / self.J}
 
 
 class Spring(Component):
@@ -131,25 +135,34 @@ class Spring(Component):
     """
 
     PORTS = (
-        RotationalPort("flange_a", "in", "tau", "driving end", depends_on=("flange_a.w", "flange_b.w")),
-        RotationalPort("flange_b", "out", "tau", "driven end", depends_on=("flange_a.w", "flange_b.w")),
+        RotationalPort("flange_a", "in", "tau", "driving end", depends_on=("flange_a.w", "flange_b.w"), shadow=True),
+        RotationalPort("flange_b", "out", "tau", "driven end", depends_on=("flange_a.w", "flange_b.w"), shadow=True),
     )
     PARAMETERS = (
         Parameter("c", 1000.0, "Torsional stiffness", q.ROTATIONAL_STIFFNESS, 1e-6, 1e8, tunable=True),
         Parameter("d", 0.0, "Torsional damping", q.ROTATIONAL_DAMPING, 0.0, 1e6, tunable=True),
     )
-    STATES = (State("phi_rel", q.ANGLE, "Twist angle phi_a - phi_b"),)
+    STATES = (State("phi_rel", q.ANGLE, "Twist angle phi_a - phi_b"),) + shadow.states(PORTS)
     OUTPUTS = (
         Output("potential_energy", q.ENERGY, "Energy stored in the spring, c phi_rel^2 / 2"),
         Output("power_loss", q.POWER, "Power dissipated by the damper, d (w_a - w_b)^2",
                depends_on=("flange_a.w", "flange_b.w")),
     )
 
+    def setup(self):
+        self._shadow = shadow.ShadowPorts(self.PORTS, 1)
+
+    def begin_step(self, t, h, x, u):
+        return self._shadow.begin(h, x, u)
+
     def f(self, t, x, u):
-        return [u["flange_a.w"] - u["flange_b.w"]]
+        wa, wb = self._shadow.speeds(x, u)
+        tau = self.c * x[0] + self.d * (wa - wb)
+        return [wa - wb] + self._shadow.rates(x, u, (tau, tau))
 
     def g(self, t, x, u):
-        dw = u["flange_a.w"] - u["flange_b.w"]
+        wa, wb = self._shadow.speeds(x, u)
+        dw = wa - wb
         tau = self.c * x[0] + self.d * dw
-        return {"flange_a.tau": tau, "flange_b.tau": tau,
-                "potential_energy": 0.5 * self.c * x[0] * x[0], "power_loss": self.d * dw * dw}
+        return self._shadow.outputs(x, u, (tau, tau), {
+            "potential_energy": 0.5 * self.c * x[0] * x[0], "power_loss": self.d * dw * dw})

@@ -77,7 +77,7 @@ from __future__ import annotations
 
 import math
 
-from . import maps
+from . import maps, shadow
 from . import quantities as q
 from .declare import Component, Input, Output, Parameter, ParameterError, RotationalPort, State
 
@@ -99,8 +99,8 @@ class _ConverterBase(Component):
     DEFAULT_EXPERIMENT = {"start_time": 0.0, "stop_time": 1.0, "step_size": 1e-3}
 
     PORTS = (
-        RotationalPort("pump", "in", "tau", "impeller, driven by the engine", depends_on=_DEPS),
-        RotationalPort("turbine", "out", "tau", "turbine, drives the gearbox input", depends_on=_DEPS),
+        RotationalPort("pump", "in", "tau", "impeller, driven by the engine", depends_on=_DEPS, shadow=True),
+        RotationalPort("turbine", "out", "tau", "turbine, drives the gearbox input", depends_on=_DEPS, shadow=True),
     )
     INPUTS = (Input("lockup", q.DIMENSIONLESS, "Lock-up clutch command (0 open .. 1 full capacity)", 0.0, 0.0, 1.0),)
     COMMON_PARAMETERS = (
@@ -114,7 +114,7 @@ class _ConverterBase(Component):
     )
     STATES = (State("lockup_slip_angle", q.ANGLE, "Elastic slip angle of the lock-up clutch", 0.0, limit=1e3),
               State("E_loss", q.ENERGY, "Energy dissipated (fluid path + lock-up clutch) since the start", 0.0,
-                    limit=1e15))
+                    limit=1e15)) + shadow.states(PORTS)
     OUTPUTS = (
         Output("speed_ratio", q.DIMENSIONLESS, "w_t / w_p (0 when the pump stands)",
                depends_on=("pump.w", "turbine.w")),
@@ -146,6 +146,7 @@ class _ConverterBase(Component):
         raise NotImplementedError
 
     def setup(self):
+        self._shadow = shadow.ShadowPorts(self.PORTS, 2)
         self._p0, self._t0 = self.stall_coefficients()
         self._fluid_key, self._fluid_value = None, None
 
@@ -170,41 +171,44 @@ class _ConverterBase(Component):
     def _capacity(self, u):
         return u["lockup"] * self.lockup_capacity
 
-    def _dtheta(self, x, u):
+    def _dtheta(self, x, cap, slip):
         """Rate of the elastic slip angle: the slip, less the plastic flow beyond the capacity."""
-        cap = self._capacity(u)
         th = x[0]
         if cap <= 0.0:
             return -th / self.PLASTIC_TIME
         excess = self.lockup_stiffness * abs(th) - cap
-        slip = u["pump.w"] - u["turbine.w"]
         if excess <= 0.0:
             return slip
         return slip - math.copysign(excess, th) / (self.lockup_stiffness * self.PLASTIC_TIME)
 
-    def _power_loss(self, x, u, tp, tt, tc, dtheta):
-        wp, wt = u["pump.w"], u["turbine.w"]
+    def _power_loss(self, x, wp, wt, tp, tt, tc, dtheta):
         return (tp * wp - tt * wt) + tc * (wp - wt) - self.lockup_stiffness * x[0] * dtheta
 
     def _fluid_held(self, wp, wt):
-        """``fluid`` memoised on the last speeds: the inputs are held over a communication step, so
-        the RK4 stages of one step reuse one evaluation (a cache of a pure function: f stays pure)."""
+        """``fluid`` memoised on the last speeds: without shadows the inputs are held over a communication
+        step, so the RK4 stages of one step reuse one evaluation (a cache of a pure function: f stays pure)."""
         key = (wp, wt)
         if key != self._fluid_key:
             self._fluid_key, self._fluid_value = key, self.fluid(wp, wt)
         return self._fluid_value
 
-    def f(self, t, x, u):
-        dtheta = self._dtheta(x, u)
-        tp, tt, _ = self._fluid_held(u["pump.w"], u["turbine.w"])
-        tc, _ = self.clutch_torque(x, u)
-        return [dtheta, self._power_loss(x, u, tp, tt, tc, dtheta)]
+    def begin_step(self, t, h, x, u):
+        return self._shadow.begin(h, x, u)
 
-    def clutch_torque(self, x, u):
+    def f(self, t, x, u):
+        wp, wt = self._shadow.speeds(x, u)
         cap = self._capacity(u)
+        dtheta = self._dtheta(x, cap, wp - wt)
+        tp, tt, _ = self._fluid_held(wp, wt)
+        tc, _ = self.clutch_torque(x, cap, wp - wt)
+        return [dtheta, self._power_loss(x, wp, wt, tp, tt, tc, dtheta)] + \
+            self._shadow.rates(x, u, (tp + tc, tt + tc))
+
+    def clutch_torque(self, x, cap, slip):
+        """(torque, state) of the lock-up clutch at capacity ``cap`` and slip ``w_p - w_t``."""
         if cap <= 0.0:
             return 0.0, 0
-        tc = self.lockup_stiffness * x[0] + self.lockup_damping * (u["pump.w"] - u["turbine.w"])
+        tc = self.lockup_stiffness * x[0] + self.lockup_damping * slip
         if tc >= cap:
             return cap, 1
         if tc <= -cap:
@@ -212,16 +216,15 @@ class _ConverterBase(Component):
         return tc, 2
 
     def g(self, t, x, u):
-        wp, wt = u["pump.w"], u["turbine.w"]
+        wp, wt = self._shadow.speeds(x, u)
         tp, tt, mode = self.fluid(wp, wt)
-        tc, state = self.clutch_torque(x, u)
-        dtheta = self._dtheta(x, u)
+        cap = self._capacity(u)
         slip = wp - wt
+        tc, state = self.clutch_torque(x, cap, slip)
+        dtheta = self._dtheta(x, cap, slip)
         Tp, Tt = tp + tc, tt + tc
         p_in, p_out = Tp * wp, Tt * wt
-        return {
-            "pump.tau": Tp,
-            "turbine.tau": Tt,
+        return self._shadow.outputs(x, u, (Tp, Tt), {
             "speed_ratio": wt / wp if wp != 0.0 else 0.0,
             "torque_ratio": tt / tp if tp != 0.0 else 1.0,
             "efficiency": p_out / p_in if p_in > 0.0 else 0.0,
@@ -229,12 +232,12 @@ class _ConverterBase(Component):
             "fluid_turbine_torque": tt,
             "clutch_torque": tc,
             "slip": slip,
-            "power_loss": self._power_loss(x, u, tp, tt, tc, dtheta),
+            "power_loss": self._power_loss(x, wp, wt, tp, tt, tc, dtheta),
             "coupling_mode": float(mode),
             "lockup_state": float(state),
             "energy_loss": x[1],
             "potential_energy": 0.5 * self.lockup_stiffness * x[0] * x[0],
-        }
+        })
 
 
 class TorqueConverter(_ConverterBase):

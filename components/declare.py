@@ -114,6 +114,12 @@ class RotationalPort:
     outputs: str
     description: str = ""
     depends_on: tuple = ()
+    #: Shadow-inertia coupling (``components.shadow``): an inertia port (outputs ``w``) publishes
+    #: ``<name>.J`` and ``<name>.a``; a compliance port (outputs ``tau``) takes them and publishes the
+    #: step means ``<name>.tau`` and ``<name>.P``.
+    shadow: bool = False
+    #: Inputs that the inertia side's ``<name>.a`` depends on directly (the torques at its other ports).
+    shadow_depends_on: tuple = ()
     w_min: float = -INF
     w_max: float = INF
     tau_min: float = -INF
@@ -144,6 +150,24 @@ class RotationalPort:
                     Output(self.w, q.ANGULAR_VELOCITY, w_doc, self.depends_on))
         return (Input(self.w, q.ANGULAR_VELOCITY, w_doc, 0.0, self.w_min, self.w_max),
                 Output(self.tau, q.TORQUE, tau_doc, self.depends_on))
+
+    def shadow_variables(self):
+        """(inputs, outputs) of the shadow-inertia coupling (``components.shadow``); empty without ``shadow``."""
+        if not self.shadow:
+            return (), ()
+        n = self.name
+        if self.outputs == "w":
+            return (), (
+                Output(f"{n}.J", q.INERTIA, f"Inertia that {n}.w belongs to, seen at the port (shadow-inertia "
+                       "coupling: d(w)/dt = a + tau/J for an 'in' port, a - tau/J for an 'out' port)"),
+                Output(f"{n}.a", q.ANGULAR_ACCELERATION, f"Free acceleration of {n}.w: its rate with zero "
+                       "torque at the port (shadow-inertia coupling)", self.shadow_depends_on))
+        return (
+            (Input(f"{n}.J", q.INERTIA, f"Inertia of the body whose speed {n}.w is (from its {n}.J; 0: no "
+                   "shadow, the speed is held over the step)", 0.0, 0.0, INF),
+             Input(f"{n}.a", q.ANGULAR_ACCELERATION, f"Free acceleration of that body (from its {n}.a)", 0.0)),
+            (Output(f"{n}.P", q.POWER, f"Power through the port, tau*w (with a shadow: the mean over the last "
+                    "step along the shadow speed)", self.depends_on),))
 
 
 def _kind_of(value) -> str:
@@ -188,12 +212,14 @@ class Component:
     @classmethod
     def all_inputs(cls) -> tuple:
         """Declared inputs, port inputs first."""
-        return tuple(port.expand()[0] for port in cls.PORTS) + tuple(cls.INPUTS)
+        return (tuple(port.expand()[0] for port in cls.PORTS)
+                + tuple(v for port in cls.PORTS for v in port.shadow_variables()[0]) + tuple(cls.INPUTS))
 
     @classmethod
     def all_outputs(cls) -> tuple:
         """Declared outputs, port outputs first."""
-        return tuple(port.expand()[1] for port in cls.PORTS) + tuple(cls.OUTPUTS)
+        return (tuple(port.expand()[1] for port in cls.PORTS)
+                + tuple(v for port in cls.PORTS for v in port.shadow_variables()[1]) + tuple(cls.OUTPUTS))
 
     @classmethod
     def default_inputs(cls) -> dict:
@@ -251,6 +277,11 @@ class Component:
         d = self.__dict__
         keys = d.keys() if self.MODES is None else self.MODES
         return {k: copy.deepcopy(d[k]) if isinstance(d[k], (list, dict, set)) else d[k] for k in keys}
+
+    def begin_step(self, t: float, h: float, x: list, u: dict) -> list:
+        """Called once at the start of each communication step of length ``h`` (before any
+        ``discrete_update``); may reset states (``components.shadow``). Returns x."""
+        return x
 
     def discrete_update(self, t: float, x: list, u: dict) -> list:
         """Update discrete modes at the start of a sub-step; may reset states. Returns x.

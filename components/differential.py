@@ -90,6 +90,7 @@ from __future__ import annotations
 import math
 
 from . import quantities as q
+from . import shadow
 from .declare import Component, Output, Parameter, ParameterError, RotationalPort, State
 from .friction import coulomb_viscous, stable_v_reg
 from .jacobian import StiffJacobian
@@ -137,7 +138,8 @@ class BevelDifferential(Component):
     DEFAULT_EXPERIMENT = {"start_time": 0.0, "stop_time": 5.0, "step_size": 1e-3}
 
     PORTS = (
-        RotationalPort("input", "in", "tau", "drive shaft from the transmission output", depends_on=("input.w",)),
+        RotationalPort("input", "in", "tau", "drive shaft from the transmission output", depends_on=("input.w",),
+                       shadow=True),
         RotationalPort("left", "out", "tau", "left half shaft to the wheel", depends_on=("left.w",)),
         RotationalPort("right", "out", "tau", "right half shaft to the wheel", depends_on=("right.w",)),
     )
@@ -187,7 +189,7 @@ class BevelDifferential(Component):
         State("phi_right", q.ANGLE, "Right half-shaft twist (side gear - wheel)"),
         State("phi_spider", q.ANGLE, "Spider-pinion rotation angle relative to the housing"),
         State("E_loss", q.ENERGY, "Energy dissipated (all losses, shaft damping included)", 0.0, 1e15),
-    )
+    ) + shadow.states(PORTS)
     OUTPUTS = (
         Output("side_gear_torque_left", q.TORQUE, "Left half-shaft torque M_SDGL (seed eq 37)", ("left.w",)),
         Output("side_gear_torque_right", q.TORQUE, "Right half-shaft torque M_SDGR (seed eq 38)", ("right.w",)),
@@ -262,6 +264,7 @@ class BevelDifferential(Component):
         self._om_c = math.sqrt((0.5 * a1 * a1 * self.k_drive + 0.5 * (self.k_left + self.k_right)) / amb)
         self._amb = amb
         self._spider_row = ((1, 0.5 * a2), (2, -0.5 * a2))     # d(spider angle)/dt = w_BEV
+        self._shadow = shadow.ShadowPorts(self.PORTS, 7)
 
     def substep_limit(self, t, x, u) -> float:
         """Largest RK4 sub-step with every eigenvalue mu inside h |mu| <= 2.1 (RK4's region reaches 2.78
@@ -270,7 +273,7 @@ class BevelDifferential(Component):
         rate lambda (damping / inertia, friction slopes T_c / v_reg included at the actual load) and
         undamped frequency omega, whose fastest eigenvalue is ``lambda/2 + sqrt(lambda^2/4 - omega^2)``
         when overdamped and ``omega`` otherwise."""
-        m_in = self.k_drive * x[0] + self.d_drive * (u["input.w"] - self.a1 * 0.5 * (x[1] + x[2]))
+        m_in = self.k_drive * x[0] + self.d_drive * (self._shadow.speeds(x, u)[0] - self.a1 * 0.5 * (x[1] + x[2]))
         c_side = self.T_side + 0.5 * self.mu_side * self.a1 * abs(m_in)
         vr2 = max(self.w_reg, (self._g2_spider + c_side) * self._vr2_scale)
         lam_d = self._lam_d + (self.a2 * self.a2 * self.T_spider + 2.0 * c_side) / (vr2 * 2.0 * self.J_diff)
@@ -283,7 +286,7 @@ class BevelDifferential(Component):
         """Everything f and g need: accelerations, torques, friction, losses (a dict)."""
         a1, a2 = self.a1, self.a2
         th_p, wL, wR, thL, thR = x[0], x[1], x[2], x[3], x[4]
-        w_t, wWL, wWR = u["input.w"], u["left.w"], u["right.w"]
+        w_t, wWL, wWR = self._shadow.speeds(x, u)[0], u["left.w"], u["right.w"]
         wH = 0.5 * (wL + wR)
         wD = a1 * wH
         wB = 0.5 * a2 * (wL - wR)
@@ -344,13 +347,16 @@ class BevelDifferential(Component):
         """Largest transfer torque (M_slow - M_fast)/2 of the clutch pack at drive-shaft torque ``m_in``."""
         return 0.5 * self.preload + 0.5 * self.kappa * self.a1 * abs(m_in)
 
-    def f(self, t, x, u):
-        return self._derivatives(self._solve(x, u))
+    def begin_step(self, t, h, x, u):
+        return self._shadow.begin(h, x, u)
 
-    @staticmethod
-    def _derivatives(s):
+    def f(self, t, x, u):
+        return self._derivatives(x, u, self._solve(x, u))
+
+    def _derivatives(self, x, u, s):
         p_loss = s["p_D"] + s["p_H"] + s["p_P"] + s["p_S"] + s["p_lsd"] + s["p_shaft"]
-        return [s["dth_p"], s["aL"], s["aR"], s["dthL"], s["dthR"], s["wB"], p_loss]
+        return [s["dth_p"], s["aL"], s["aR"], s["dthL"], s["dthR"], s["wB"], p_loss] + \
+            self._shadow.rates(x, u, (s["m_in"],))
 
     def f_with_jacobian(self, t, x, u, jacobian=True):
         """``(f, StiffJacobian)`` for the adapter's ROS2 (``fmu_adapter.integrators``): the exact
@@ -360,10 +366,10 @@ class BevelDifferential(Component):
         switches inside a step (the friction laws are smooth; the limited-slip clutch changes mode in
         ``discrete_update``): pattern 0. ``jacobian=False``: ``(f, 0)``."""
         s = self._solve(x, u)
-        f = self._derivatives(s)
-        return (f, self._jacobian(s)) if jacobian else (f, 0)
+        f = self._derivatives(x, u, s)
+        return (f, self._jacobian(s, u)) if jacobian else (f, 0)
 
-    def _jacobian(self, s):
+    def _jacobian(self, s, u):
         """d f / d(phi_drive, w_L, w_R, phi_left, phi_right) at the state ``_solve`` described in ``s``:
         the chain rule through ``_solve`` (checked against forward differences in the tests). The
         partials of the internal quantities are written on (phi_drive, sigma, delta) with sigma =
@@ -429,8 +435,31 @@ class BevelDifferential(Component):
             loss[2] += 2.0 * f_lsd
         rows = ((0.0, -h, -h, 0.0, 0.0), _on_sides(aL), _on_sides(aR),
                 (0.0, 1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0, 0.0))
-        tails = ((5, self._spider_row), (6, tuple(zip(_STIFF_STATES, _on_sides(loss)))))
-        return StiffJacobian((), None, 0.0, tails, 0, (_STIFF_STATES, rows))
+        loss = _on_sides(loss)
+        J_in = u.get("input.J", 0.0)
+        if J_in <= 0.0:
+            tails = ((5, self._spider_row), (6, tuple(zip(_STIFF_STATES, loss))))
+            return StiffJacobian((), None, 0.0, tails, 0, (_STIFF_STATES, rows))
+        return self._shadow_jacobian(s, J_in, rows, loss)
+
+    def _shadow_jacobian(self, s, J_in, rows, loss):
+        """The Jacobian with the input's shadow speed ``w_s`` (``components.shadow``) as a sixth stiff
+        state: ``w_s`` enters only through ``M_DRE`` (as ``d_drive w_s``, where the drive-shaft twist
+        enters as ``k_drive phi_drive``: its column is the twist's scaled by ``d_drive / k_drive``), the
+        twist's rate (1) and the shaft damping loss; its own rate is ``a - M_DRE / J``."""
+        kd, dd, a1 = self.k_drive, self.d_drive, self.a1
+        ws, m_in = s["w_t"], s["m_in"]
+        c = dd / kd
+        grad_m = (kd, -0.5 * dd * a1, -0.5 * dd * a1, 0.0, 0.0, dd)       # d M_DRE / d(stiff states)
+        dense = (rows[0] + (1.0,), rows[1] + (c * rows[1][0],), rows[2] + (c * rows[2][0],),
+                 rows[3] + (0.0,), rows[4] + (0.0,), tuple(-g / J_in for g in grad_m))
+        stiff = _STIFF_STATES + (self._shadow.ports[0][4],)
+        k_ws = stiff[-1]
+        tails = ((5, self._spider_row),
+                 (6, tuple(zip(stiff, loss + (c * loss[0] + 2.0 * dd * s["dth_p"],)))),
+                 (k_ws + 1, tuple(zip(stiff, grad_m))),
+                 (k_ws + 2, tuple(zip(stiff, tuple(ws * g for g in grad_m[:-1]) + (ws * dd + m_in,)))))
+        return StiffJacobian((), None, 0.0, tails, 0, (stiff, dense))
 
     def discrete_update(self, t, x, u):
         for name in _ALL:
@@ -482,8 +511,8 @@ class BevelDifferential(Component):
         f_t1 = (s["m_in"] - s["t_D"] - self.I_DRE * a_D) / self.r_DRE
         g1 = s["p_D"] + s["p_H"]
         g2 = s["p_P"] + s["p_S"] + s["p_lsd"]
-        return {
-            "input.tau": s["m_in"], "left.tau": s["m_L"], "right.tau": s["m_R"],
+        return self._shadow.outputs(x, u, (s["m_in"],), {
+            "left.tau": s["m_L"], "right.tau": s["m_R"],
             "side_gear_torque_left": s["m_L"], "side_gear_torque_right": s["m_R"], "drive_torque": s["m_in"],
             "w_side_left": s["wL"], "w_side_right": s["wR"], "w_housing": s["wH"],
             "w_drive_pinion": s["wD"], "w_spider": s["wB"], "spider_angle": x[5],
@@ -498,4 +527,4 @@ class BevelDifferential(Component):
             "loss_side_gears": s["p_S"], "loss_lsd": s["p_lsd"], "loss_shafts": s["p_shaft"],
             "loss_group1": g1, "loss_group2": g2, "power_loss": g1 + g2 + s["p_shaft"],
             "kinetic_energy": self.kinetic_energy(x), "potential_energy": self.potential_energy(x),
-        }
+        })

@@ -186,10 +186,15 @@ class MeanValueEngine(Component):
 
     #: Largest RK4 sub-step (issue 7): the stiffest eigenvalue along a WOT launch is ~400 1/s (manifold
     #: near WOT and the delay stages, 4 w/5.48 up to ~500 1/s at the rev limit): lambda h <= 1 at 2 ms.
+    #: A longer ``integrator_step`` is bounded by ``substep_limit``.
     MAX_SUBSTEP = 2e-3
+    #: The stiffest eigenvalue over the delay stages' rate ``N_DELAY w / delay_angle``: at most 1.55
+    #: (80 rad/s; 1.18 at 400-600 rad/s, the manifold's share shrinking), from the numerical Jacobian
+    #: at 80-600 rad/s and throttle 0-90 deg (the load held).
+    STIFFNESS_OVER_DELAY_RATE = 1.6
     DEFAULT_EXPERIMENT = {"start_time": 0.0, "stop_time": 2.0, "step_size": 1e-3}
 
-    PORTS = (RotationalPort("crankshaft", "out", "w", "engine output shaft"),)
+    PORTS = (RotationalPort("crankshaft", "out", "w", "engine output shaft", shadow=True),)
     INPUTS = (
         Input("throttle", q.THROTTLE_ANGLE, "Throttle plate angle (0 closed, 90 wide open)", 0.0, 0.0, 90.0),
         Input("vacuum_booster_flow", q.MASS_FLOW_RATE, "Air flow from the brake vacuum booster into the manifold",
@@ -370,6 +375,12 @@ class MeanValueEngine(Component):
                 lo = mid
         return 0.5 * (lo + hi)
 
+    def substep_limit(self, t, x, u) -> float:
+        """Largest RK4 sub-step: lambda h <= 2 on the stiffest eigenvalue, ``STIFFNESS_OVER_DELAY_RATE``
+        times the delay stages' rate at the current speed (RK4's real-axis limit is 2.78)."""
+        w = x[1] if x[1] > self.w_delay_min else self.w_delay_min
+        return 2.0 / (self.STIFFNESS_OVER_DELAY_RATE * self._stage_rate * w)
+
     def f(self, t, x, u):
         P_m, w = x[0], x[1]
         m_dot_ai, m_dot_ao, m_air, eta, valve = self._flows(x, u)
@@ -398,7 +409,7 @@ class MeanValueEngine(Component):
         T_p = self.pumping_torque(w, P_m)
         T_b = T_i - T_f - T_p
         return {
-            "crankshaft.w": w,
+            "crankshaft.w": w, "crankshaft.J": self.J_e, "crankshaft.a": T_b / self.J_e,
             "manifold_pressure": P_m,
             "indicated_torque": T_i,
             "friction_torque": T_f,
@@ -514,10 +525,15 @@ class MapEngine(Component):
 
     #: Largest RK4 sub-step (issue 7): the stiffest eigenvalue along a WOT launch is ~400 1/s (manifold
     #: near WOT and the delay stages, 4 w/5.48 up to ~500 1/s at the rev limit): lambda h <= 1 at 2 ms.
+    #: A longer ``integrator_step`` is bounded by ``substep_limit``.
     MAX_SUBSTEP = 2e-3
+    #: The stiffest eigenvalue over the delay stages' rate ``N_DELAY w / delay_angle``: at most 1.55
+    #: (80 rad/s; 1.18 at 400-600 rad/s, the manifold's share shrinking), from the numerical Jacobian
+    #: at 80-600 rad/s and throttle 0-90 deg (the load held).
+    STIFFNESS_OVER_DELAY_RATE = 1.6
     DEFAULT_EXPERIMENT = {"start_time": 0.0, "stop_time": 2.0, "step_size": 1e-3}
 
-    PORTS = (RotationalPort("crankshaft", "out", "w", "engine output shaft"),)
+    PORTS = (RotationalPort("crankshaft", "out", "w", "engine output shaft", shadow=True),)
     INPUTS = (Input("throttle", q.THROTTLE_ANGLE, "Throttle angle (0 closed, 90 wide open)", 0.0, 0.0, 90.0),)
     PARAMETERS = (
         Parameter("J_e", 0.18, "Effective engine inertia (crank, flywheel, converter pump)", q.INERTIA, 0.01, 5.0),
@@ -656,7 +672,7 @@ class MapEngine(Component):
         a = self._alpha(x, u)
         T = self.net_torque(w, a)
         return {
-            "crankshaft.w": w,
+            "crankshaft.w": w, "crankshaft.J": self.J_e, "crankshaft.a": T / self.J_e,
             "brake_torque": T,
             "brake_power": T * w,
             "effective_throttle": a,

@@ -57,6 +57,7 @@ AREA = Quantity("Area", "m2", {"m": 2})
 VOLUME = Quantity("Volume", "m3", {"m": 3}, (DisplayUnit("l", 1000.0),))
 MASS = Quantity("Mass", "kg", {"kg": 1}, nominal=1000.0)
 INERTIA = Quantity("Inertia", "kg.m2", {"kg": 1, "m": 2})
+ANGULAR_IMPULSE = Quantity("AngularMomentum", "N.m.s", {"kg": 1, "m": 2, "s": -1})
 PRESSURE = Quantity("Pressure", "Pa", {"kg": 1, "m": -1, "s": -2},
                     (DisplayUnit("bar", 1e-5), DisplayUnit("kPa", 1e-3)), nominal=1e5)
 MASS_FLOW_RATE = Quantity("MassFlowRate", "kg/s", {"kg": 1, "s": -1}, (DisplayUnit("g/s", 1000.0),))

@@ -220,6 +220,7 @@ from __future__ import annotations
 import math
 
 from . import quantities as q
+from . import shadow
 from .declare import Component, Input, Output, Parameter, ParameterError, RotationalPort, State
 
 KMH = 3.6
@@ -262,8 +263,10 @@ class AutomaticTransmission(Component):
     DEFAULT_EXPERIMENT = {"start_time": 0.0, "stop_time": 10.0, "step_size": 1e-3}
 
     PORTS = (
-        RotationalPort("input", "in", "w", "turbine / input shaft"),
-        RotationalPort("output", "out", "w", "carrier / output shaft to the differential"),
+        RotationalPort("input", "in", "w", "turbine / input shaft", shadow=True,
+                       shadow_depends_on=("output.tau",)),
+        RotationalPort("output", "out", "w", "carrier / output shaft to the differential", shadow=True,
+                       shadow_depends_on=("input.tau",)),
     )
     INPUTS = (
         Input("throttle", q.THROTTLE_ANGLE, "Throttle angle for the shift schedule (0..90 deg)", 0.0, 0.0, 90.0),
@@ -623,8 +626,22 @@ class AutomaticTransmission(Component):
         return x
 
     def substep_limit(self, t, x, u) -> float:
-        """Largest stable RK4 sub-step in the current mode (the FMU adapter asks after each discrete update)."""
-        return self.SHIFT_SUBSTEP if self.mode in (TORQUE_PHASE, INERTIA_PHASE) else self.MAX_SUBSTEP
+        """Largest stable RK4 sub-step in the current mode (the FMU adapter asks after each discrete update):
+        ``SHIFT_SUBSTEP`` while a shift clutch slips; locked in a gear ``2 / lambda`` with lambda the
+        stiffest rate there, the input drag and the mesh loss's direction law ``tanh(w_out / w_reg)`` at
+        the held torque (``(d_in R^2 + (1 - eta) |R tau| sech^2(w_out / w_reg) / w_reg) / (J_out + J_in
+        R^2)``: ~800 1/s at standstill under full torque, nothing once the car rolls, where the
+        ``integrator_step`` bounds it); in neutral nothing is stiff."""
+        mode = self.mode
+        if mode in (TORQUE_PHASE, INERTIA_PHASE):
+            return self.SHIFT_SUBSTEP
+        if mode != LOCKED:
+            return math.inf
+        R, eta = self.R[self.gear - 1], self.eta[self.gear - 1]
+        th = math.tanh(x[1] / self.w_reg)
+        torque = abs(R * (u["input.tau"] - self.d_in * x[0]))
+        lam = (self.d_in * R * R + (1.0 - eta) * torque * (1.0 - th * th) / self.w_reg) / (self.J_out + self.J_in * R * R)
+        return 2.0 / lam if lam > 0.0 else math.inf
 
     # ------------------------------------------------------------------ dynamics
     def _capacity(self, t):
@@ -683,7 +700,10 @@ class AutomaticTransmission(Component):
         _, _, p_loss, t_c, slip = self._dynamics(t, x, u)
         ratio = self.R[self.gear - 1] if self.gear > 0 else 0.0
         speed_ratio = w_in / w_out if abs(w_out) > 1.0 else ratio
+        J_in, a_in = shadow.inertia_port(lambda v: self._dynamics(t, x, v)[0], u, "input.tau", "in")
+        J_out, a_out = shadow.inertia_port(lambda v: self._dynamics(t, x, v)[1], u, "output.tau", "out")
         return {
+            "input.J": J_in, "input.a": a_in, "output.J": J_out, "output.a": a_out,
             "input.w": w_in, "output.w": w_out,
             "gear": int(self.gear), "shift_in_progress": int(self.mode in (TORQUE_PHASE, INERTIA_PHASE)),
             "ratio": ratio, "speed_ratio": speed_ratio,

@@ -37,6 +37,12 @@ and ``docs/notes/gs-analysis.md``: on the drive line, engine + converter +
 gearbox together, then the differential, then the car, is accurate and stable
 to 4 ms where Jacobi is stable to ~3 ms and under-damps the shuffle).
 
+**Shadow inertias** (``shadow_inertias``, ``components.shadow``): the compliances that take
+``<port>.J`` and ``<port>.a`` from an inertia step first, together, from the values at ``t``
+(integrating a shadow of each inertia over the step), then everything else in the order above with
+their step-mean torques; they are not refreshed at the step start (their torque outputs are the
+means over the step just taken).
+
 **Signals through feedthrough.** An output that depends directly on an
 input driven by a signal or changed by events (a TorqueSource's torque on
 its ``tau_set``) is read again at the start of each step, after the signals
@@ -109,15 +115,23 @@ def end_weights(taus: tuple) -> tuple:
 
 
 # --------------------------------------------------------------------------- ordering
+def _shadow_output(name: str, outputs) -> bool:
+    """``<port>.a`` of an inertia (with ``<port>.J``): exchanged only by the shadow-inertia coupling,
+    which orders the instances itself (``shadow_first``)."""
+    return name.endswith(".a") and name[:-2] + ".J" in outputs
+
+
 def feedthrough_edges(system, connections) -> dict:
-    """``A -> {B}`` when an output of A feeds an input of B with direct feedthrough in B."""
+    """``A -> {B}`` when an output of A feeds an input of B with direct feedthrough in B (the shadow
+    inertias' free accelerations left out)."""
     edges = {inst.name: set() for inst in system}
     for c in connections:
         (a, _), (b, var) = c.source, c.target
         if a == b:
             continue
         target = system[b]
-        if any(var in deps for deps in target.feedthrough.values()):
+        if any(var in deps for name, deps in target.feedthrough.items()
+               if not _shadow_output(name, target.feedthrough)):
             edges[a].add(b)
     return edges
 
@@ -203,6 +217,15 @@ def swept(groups: list, jacobi_groups=()) -> list:
     return out
 
 
+def shadow_first(groups: list, compliances: set) -> list:
+    """``groups`` with the ``compliances`` of the shadow-inertia coupling taken out and stepped first,
+    together: they integrate the inertias' shadows from the values at ``t`` and publish the step means
+    of their torques, which the inertias then step with (``components.shadow``)."""
+    first = [n for g in groups for n in g if n in compliances]
+    rest = [[n for n in g if n not in compliances] for g in groups]
+    return [first] + [g for g in rest if g]
+
+
 # --------------------------------------------------------------------------- the stepper
 class Stepper:
     """Fixed-step Jacobi / Gauss-Seidel with extrapolation and multi-rate.
@@ -221,6 +244,12 @@ class Stepper:
         self.method = alg.method
         groups = step_groups(system, scenario.connections, alg.method)
         stepped = swept(groups, alg.jacobi_groups) if alg.loops == "sweep" else groups
+        shadow = scenario.shadow_connections if alg.shadow_inertias else []
+        #: compliances of the shadow-inertia coupling: first, and never refreshed (their torque outputs
+        #: are the means over the step just taken)
+        self.shadowed = {c.target[0] for c in shadow}
+        if shadow:
+            stepped = shadow_first(stepped, self.shadowed)
         self.groups = [[system[n] for n in g] for g in stepped]
         #: swept alone inside a loop: re-reading its outputs at the step start (``_refresh``) would give
         #: its consumers stepped before it and after it different values of one feedthrough output
@@ -234,7 +263,7 @@ class Stepper:
             inst.hist_t, inst.hist_v = [], []
             inst.pending = None
             inst.pub = inst.pub_prev = None
-        for c in scenario.connections:
+        for c in list(scenario.connections) + list(shadow):
             src, dst = system[c.source[0]], system[c.target[0]]
             slot = dst.drive(c.target[1])
             dst.conns.append((slot, src, src.observe(c.source[1]), float(c.factor), float(c.offset)))
@@ -254,7 +283,7 @@ class Stepper:
         for inst in self.system:
             driven = {inst.inputs[slot] for slot, _ in inst.signal_slots}
             driven |= {inst.inputs[slot] for slot in getattr(inst, "event_slots", ())}
-            if driven and inst.step_multiple == 1 and inst.name not in self.swept_alone and any(
+            if driven and inst.step_multiple == 1 and inst.name not in self.swept_alone | self.shadowed and any(
                     driven & inst.feedthrough.get(name, set()) for name in inst.observed + inst.observed_int):
                 self.refresh.append(inst)
 

@@ -12,7 +12,9 @@ and the accumulated difference
 
 is energy the coupling created (< 0) or destroyed (> 0): the coupling
 error made visible. ``max_power_difference`` is the largest
-``|P_up - P_down|`` over the steps.
+``|P_up - P_down|`` over the steps. A compliance that couples with shadow
+inertias (``components.shadow``) holds neither its torque nor its speed over
+the step: its side is its own step-mean port power ``<port>.P``.
 """
 from __future__ import annotations
 
@@ -36,41 +38,39 @@ class BondResult:
         return self.residual / scale if scale > 0 else 0.0
 
 
-def _side(system, instance: str, port: str):
-    """(inst, [(kind, index)] for tau and w): kind 'in' = held input slot, 'out' = observed output."""
+def _side(system, instance: str, port: str, shadowed: bool):
+    """``(inst, kind, i, j)`` for one side of a bond: kind 0 = held input ``tau`` (index i) times the
+    trapezoid of the output ``w`` (j), 1 = the trapezoid of the output ``tau`` (i) times the held input
+    ``w`` (j), 2 = the step-mean power output ``<port>.P`` (i) of a compliance with a shadow of the
+    other side's inertia (``components.shadow``: its torque and speed vary over the step)."""
     inst = system[instance]
-    refs = []
-    for q in ("tau", "w"):
-        name = f"{port}.{q}"
-        v = inst.var(name)
-        if v.causality == "input":
-            refs.append(("in", inst.drive(name)))
-        else:
-            refs.append(("out", inst.observe(name)))
-    return inst, refs
+    if shadowed:
+        return inst, 2, inst.observe(f"{port}.P"), 0
+    if inst.var(f"{port}.tau").causality == "input":
+        return inst, 0, inst.drive(f"{port}.tau"), inst.observe(f"{port}.w")
+    return inst, 1, inst.observe(f"{port}.tau"), inst.drive(f"{port}.w")
+
+
+def _power(inst, kind, i, j):
+    if kind == 0:
+        return inst.in_list[i] * 0.5 * (inst.pub_prev[j] + inst.pub[j])
+    if kind == 1:
+        return 0.5 * (inst.pub_prev[i] + inst.pub[i]) * inst.in_list[j]
+    return inst.pub[i]
 
 
 class BondMeter:
-    def __init__(self, system, bonds: list):
-        self.results = [BondResult(b.name) for b in bonds]
-        self._sides = [(_side(system, *b.upstream), _side(system, *b.downstream)) for b in bonds]
-        self._compiled = None
+    """``shadowed``: the (instance, port) sides that couple with shadow inertias (their ``<port>.P``)."""
 
-    def _compile(self):
-        # per bond: (result, [(inst, is_input, index) for up.tau, up.w, down.tau, down.w])
-        self._compiled = [(res, [(inst, kind == "in", idx) for inst, refs in sides for kind, idx in refs])
-                          for res, sides in zip(self.results, self._sides)]
+    def __init__(self, system, bonds: list, shadowed=frozenset()):
+        self.results = [BondResult(b.name) for b in bonds]
+        self._sides = [(_side(system, *b.upstream, tuple(b.upstream) in shadowed),
+                        _side(system, *b.downstream, tuple(b.downstream) in shadowed)) for b in bonds]
 
     def update(self, h: float):
         """Accumulate one communication step of length ``h`` (after it was accepted)."""
-        if self._compiled is None:
-            self._compile()
-        for res, ((i1, in1, k1), (i2, in2, k2), (i3, in3, k3), (i4, in4, k4)) in self._compiled:
-            # held input, or trapezoid mean of the output over the step
-            p_up = ((i1.in_list[k1] if in1 else 0.5 * (i1.pub_prev[k1] + i1.pub[k1]))
-                    * (i2.in_list[k2] if in2 else 0.5 * (i2.pub_prev[k2] + i2.pub[k2])))
-            p_down = ((i3.in_list[k3] if in3 else 0.5 * (i3.pub_prev[k3] + i3.pub[k3]))
-                      * (i4.in_list[k4] if in4 else 0.5 * (i4.pub_prev[k4] + i4.pub[k4])))
+        for res, (up, down) in zip(self.results, self._sides):
+            p_up, p_down = _power(*up), _power(*down)
             res.energy_upstream += p_up * h
             res.energy_downstream += p_down * h
             d = p_up - p_down

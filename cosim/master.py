@@ -144,7 +144,9 @@ def run(scenario: Scenario, csv_path: Path | None = None, progress: bool = False
         try:
             manager = ScenarioManager(system, scenario)
             stepper = Stepper(system, scenario, manager)
-            bonds = BondMeter(system, scenario.bonds)
+            shadowed = {(c.target[0], c.target[1].rsplit(".", 1)[0]) for c in scenario.shadow_connections
+                        if alg.shadow_inertias}
+            bonds = BondMeter(system, scenario.bonds, shadowed)
             energy = EnergyProbe(system, scenario)   # reads its variables at the first and last point only
             stop_makers = [(c, _value_getter(system[c.variable[0]], c.variable[1], True))
                            for c in scenario.stop_conditions]

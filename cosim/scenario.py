@@ -60,7 +60,7 @@ SIGNAL_ARGS = {
 EVENT_ACTIONS = ("set", "override", "bias", "reset")
 EVENT_KEYS = ("at",) + EVENT_ACTIONS
 STOP_KEYS = ("time", "when")
-ALGORITHM_KEYS = ("method", "step", "extrapolation", "adaptive", "loops", "jacobi_groups")
+ALGORITHM_KEYS = ("method", "step", "extrapolation", "adaptive", "loops", "jacobi_groups", "shadow_inertias")
 LOOPS = ("jacobi", "sweep")
 ADAPTIVE_KEYS = ("tolerance", "min_step", "max_step")
 METHODS = ("jacobi", "gauss-seidel")
@@ -682,9 +682,20 @@ class _Builder:
                 raise ScenarioError(f"{context}both ports are '{fa}' ports (tau*w = power "
                                     f"{'leaving' if fa == 'out' else 'entering'} each component): connect an "
                                     "'out' port to an 'in' port", loc)
+            self.shadow_pair(a, b, ma, mb, loc)
             upstream_first = fa == "out" or fb == "in" or (fa is None and fb is None)
             up, down = ((a[0], a[1]), (b[0], b[1])) if upstream_first else ((b[0], b[1]), (a[0], a[1]))
             self.s.bonds.append(PowerBond(upstream=up, downstream=down, location=loc))
+
+    def shadow_pair(self, a, b, ma, mb, loc):
+        """``<port>.J`` and ``<port>.a`` from the inertia side of a port connection to the compliance side,
+        when both offer them (``components.shadow``): kept apart, for ``algorithm: shadow_inertias``."""
+        for src, dst, msrc, mdst in ((a, b, ma, mb), (b, a, mb, ma)):
+            names = [f"{src[1]}.{q}" for q in ("J", "a")], [f"{dst[1]}.{q}" for q in ("J", "a")]
+            if all(msrc.vars.get(n) is not None and msrc.vars[n].causality == "output" for n in names[0]) and \
+                    all(mdst.vars.get(n) is not None and mdst.vars[n].causality == "input" for n in names[1]):
+                self.s.shadow_connections += [Connection(source=(src[0], out), target=(dst[0], inp), location=loc)
+                                              for out, inp in zip(*names)]
 
     # ----------------------------------------------------------------- signals
     def signals(self):
@@ -936,6 +947,17 @@ class _Builder:
                                     a.vloc("adaptive"))
             alg.adaptive = out
         self.loops(a, alg)
+        if "shadow_inertias" in a:
+            value, loc = a["shadow_inertias"], a.vloc("shadow_inertias")
+            if not isinstance(value, bool):
+                raise ScenarioError(f"shadow_inertias: true or false, not {value!r}", loc)
+            if value and alg.method != "gauss-seidel":
+                raise ScenarioError("shadow_inertias: only with method: gauss-seidel (the compliances step "
+                                    "before the inertias)", loc)
+            if value and not self.s.shadow_connections:
+                raise ScenarioError("shadow_inertias: no port connection offers it (an inertia port with "
+                                    "<port>.J and <port>.a outputs to a compliance port with those inputs)", loc)
+            alg.shadow_inertias = value
         span = self.s.stop_time - self.s.start_time
         if alg.step > span:
             raise ScenarioError(f"algorithm: step {_g(alg.step)} s is longer than the run ({_g(span)} s)",
@@ -1042,9 +1064,10 @@ class _Builder:
         return [(inst, name)]
 
     def unconnected(self):
+        shadowed = {c.target for c in self.s.shadow_connections} if self.s.algorithm.shadow_inertias else set()
         for inst, model in self.models.items():
             for v in model.md.modelVariables:
-                if v.causality == "input" and (inst, v.name) not in self.driven:
+                if v.causality == "input" and (inst, v.name) not in self.driven and (inst, v.name) not in shadowed:
                     self.s.unconnected_inputs.append((inst, v.name))
 
     def run(self) -> Scenario:

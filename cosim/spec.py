@@ -109,6 +109,7 @@ class AlgorithmSpec:
     adaptive: dict | None = None  # {"tolerance": .., "min_step": .., "max_step": ..}
     loops: str = "jacobi"  # Gauss-Seidel: an algebraic loop across FMUs steps "jacobi" or as a "sweep"
     jacobi_groups: list = field(default_factory=list)  # with "sweep": [[name, ...]] stepped together
+    shadow_inertias: bool = False  # shadow-inertia coupling on the ports that offer it (components.shadow)
 
 
 @dataclass
@@ -125,6 +126,9 @@ class Scenario:
     components: dict = field(default_factory=dict)  # name -> ComponentSpec
     connections: list = field(default_factory=list)
     bonds: list = field(default_factory=list)
+    #: ``<port>.J``, ``<port>.a`` from an inertia to a compliance, for every port connection whose two
+    #: sides offer them; used only with ``algorithm.shadow_inertias`` (the monolithic reference ignores them)
+    shadow_connections: list = field(default_factory=list)
     signals: list = field(default_factory=list)
     events: list = field(default_factory=list)
     start_time: float = 0.0

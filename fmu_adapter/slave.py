@@ -228,7 +228,8 @@ class ComponentSlave(Fmi2Slave):
             return False
         model, u = self._model, self._inputs
         saved = (list(self._x), model.snapshot_modes() if self._has_modes else None)
-        x = integrate_step(model, t, h, self._x, u, self._params["integrator_step"], self._params["integrator"])
+        x = model.begin_step(t, h, self._x, u)
+        x = integrate_step(model, t, h, x, u, self._params["integrator_step"], self._params["integrator"])
         problem = self._bad_state(x)
         if problem is None:
             self._x, self._time, self._outputs = x, t + h, None

@@ -24,7 +24,11 @@ BOTH = [TorqueConverter, TorqueConverterCK]
 
 
 def _u(wp, wt, lockup=0.0):
-    return {"pump.w": wp, "turbine.w": wt, "lockup": lockup}
+    """The converter's inputs at held speeds (no shadow inertias: components.shadow)."""
+    return dict(TorqueConverter.default_inputs(), **{"pump.w": wp, "turbine.w": wt, "lockup": lockup})
+
+
+X0 = TorqueConverter().initial_state()      # slip angle, E_loss, the (inactive) shadow states
 
 
 # ----------------------------------------------------------------------------- fluid path
@@ -69,7 +73,7 @@ def test_efficiency_never_above_one_and_pump_torque_positive_in_drive(cls):
         tp, tt, _ = c.fluid(w, sr * w)
         assert tp > 0.0
         assert sr * tt / tp <= 1.0 + 1e-12
-        o = c.g(0, [0.0, 0.0], _u(w, sr * w))
+        o = c.g(0, X0, _u(w, sr * w))
         assert o["efficiency"] <= 1.0 + 1e-12 and o["power_loss"] >= -1e-9
 
 
@@ -83,7 +87,7 @@ def test_reverse_flow_brakes_the_engine_and_all_quadrants_dissipate_without_divi
     speeds = [-400.0, -100.0, -1.0, 0.0, 1e-9, 1.0, 50.0, 300.0, 600.0]
     for wp in speeds:
         for wt in speeds:
-            o = c.g(0, [0.0, 0.0], _u(wp, wt))
+            o = c.g(0, X0, _u(wp, wt))
             assert all(math.isfinite(v) for v in o.values())
             # Fluid power in minus power out >= 0 everywhere (second law).
             assert o["fluid_pump_torque"] * wp - o["fluid_turbine_torque"] * wt >= -1e-9
@@ -175,7 +179,7 @@ def test_efficiency_curve_bench_over_speed_ratio(cls):
     conv = cls()
     wp = 2000 * RPM
     sr = np.linspace(0.0, 1.1, 111)
-    eff = [conv.g(0, [0.0, 0.0], _u(wp, s * wp))["efficiency"] for s in sr]
+    eff = [conv.g(0, X0, _u(wp, s * wp))["efficiency"] for s in sr]
     # Zero at stall, maximum just below coupling (0.85..0.9 for Kotwicki, 0.9..1 for the CK tables:
     # TR = 1 above 0.9, so efficiency = SR), zero (no power in) in reverse flow.
     assert eff[0] == 0.0 and max(eff) <= 1.0
@@ -267,7 +271,7 @@ def test_lockup_slips_at_its_capacity():
 def test_opening_the_clutch_releases_it_at_once():
     conv = TorqueConverter()
     theta = conv.lockup_capacity / conv.lockup_stiffness
-    x = [theta, 0.0]                                            # spring at full capacity
+    x = [theta] + X0[1:]                                        # spring at full capacity
     u = _u(0.0, 0.0, 0.0)                                       # command drops to 0 (at rest: no fluid loss)
     assert conv.g(0, x, u)["clutch_torque"] == 0.0              # the torque follows the capacity at once
     for k in range(20):                                         # 20 ms = 10 PLASTIC_TIME
@@ -284,7 +288,7 @@ def test_a_ramped_capacity_is_followed_by_the_spring_without_a_switch():
     t_p (k |slip| + |dC/dt|) of the capacity, the clutch torque is the capacity exactly, the derivative
     has no jump."""
     conv = TorqueConverter()
-    x = [0.0, 0.0]
+    x = list(X0)
     for k in range(1000):                                       # 1 s: capacity 0 -> 500 -> 0 N m
         t = k * H
         c = min(t / 0.5, 2.0 - t / 0.5)
@@ -295,12 +299,13 @@ def test_a_ramped_capacity_is_followed_by_the_spring_without_a_switch():
             over = conv.lockup_stiffness * x[0] - cap
             # steady lag of the plastic flow: t_p (k |slip| + |dC/dt|), dC/dt = 1000 N m/s here
             assert 0.0 < over <= conv.PLASTIC_TIME * (conv.lockup_stiffness * 10.0 + 1000.0) * 1.01, t
-            assert conv.clutch_torque(x, u)[0] == pytest.approx(cap, rel=1e-12)
+            assert conv.clutch_torque(x, cap, 10.0)[0] == pytest.approx(cap, rel=1e-12)
     # continuity across the elastic limit: the rate just inside equals the rate just outside
     u = _u(200.0, 190.0, 0.5)
     edge = 0.5 * conv.lockup_capacity / conv.lockup_stiffness
-    assert conv.f(0, [edge * (1 - 1e-12), 0.0], u)[0] == pytest.approx(conv.f(0, [edge * (1 + 1e-12), 0.0], u)[0],
-                                                                      abs=1e-6)
+    inside, outside = list(X0), list(X0)
+    inside[0], outside[0] = edge * (1 - 1e-12), edge * (1 + 1e-12)
+    assert conv.f(0, inside, u)[0] == pytest.approx(conv.f(0, outside, u)[0], abs=1e-6)
 
 
 # ----------------------------------------------------------------------------- FMU level
@@ -379,13 +384,14 @@ def test_ten_instances_and_state_replay(fmu_path, name):
 
 def _converter_energy_residual(conv, n_sub):
     """(pump work - turbine work - energy_loss - change of potential_energy, pump work, energy_loss)."""
+    n = len(X0)
     x = conv.initial_state() + [0.0, 0.0]             # + pump work, turbine work
 
     def f(t, x, u):
-        o = conv.g(t, x[:2], u)
-        return conv.f(t, x[:2], u) + [o["pump.tau"] * u["pump.w"], o["turbine.tau"] * u["turbine.w"]]
+        o = conv.g(t, x[:n], u)
+        return conv.f(t, x[:n], u) + [o["pump.tau"] * u["pump.w"], o["turbine.tau"] * u["turbine.w"]]
 
-    e0 = conv.g(0, x[:2], _u(200.0, 190.0))["potential_energy"]
+    e0 = conv.g(0, x[:n], _u(200.0, 190.0))["potential_energy"]
     for k in range(3000):
         t = k * H
         wp = 200.0 + 30.0 * math.sin(2.0 * t)
@@ -393,8 +399,8 @@ def _converter_energy_residual(conv, n_sub):
         u = _u(wp, wt, min(1.0, t / 0.3) if t < 2.5 else 0.0)
         for j in range(n_sub):
             x = rk4(f, t + j * H / n_sub, x, u, H / n_sub)
-    o = conv.g(3.0, x[:2], u)
-    return x[2] - x[3] - o["energy_loss"] - (o["potential_energy"] - e0), x[2], o["energy_loss"]
+    o = conv.g(3.0, x[:n], u)
+    return x[n] - x[n + 1] - o["energy_loss"] - (o["potential_energy"] - e0), x[n], o["energy_loss"]
 
 
 @pytest.mark.parametrize("cls", BOTH)

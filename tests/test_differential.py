@@ -240,7 +240,7 @@ def test_contact_and_axial_forces_at_steady_symmetric_load():
     d = BevelDifferential(n_pinions=4, **NO_LOSS)
     m_in = 200.0
     m_side = d.a1 * m_in / 2
-    x = [m_in / d.k_drive, 40.0, 40.0, m_side / d.k_left, m_side / d.k_right, 0.0, 0.0]
+    x = [m_in / d.k_drive, 40.0, 40.0, m_side / d.k_left, m_side / d.k_right, 0.0, 0.0] + d.initial_state()[7:]
     u = {"input.w": d.a1 * 40.0, "left.w": 40.0, "right.w": 40.0}
     y = d.g(0.0, x, u)
     assert d.f(0.0, x, u)[1] == pytest.approx(0.0, abs=1e-9)
@@ -349,7 +349,7 @@ def test_locked_keeps_equal_speeds_under_split_friction():
 def test_divided_gives_each_side_half_the_axle_torque():
     # seed 001 "divided": (A+B) dw_L/dt = a1 M_DRE/2 - M_L independently of the other side.
     d = BevelDifferential(variant="divided", **NO_LOSS)
-    x = [0.01, 40.0, 35.0, 0.02, -0.01, 0.0, 0.0]
+    x = [0.01, 40.0, 35.0, 0.02, -0.01, 0.0, 0.0] + d.initial_state()[7:]
     u = {"input.w": 3.08 * 37.5, "left.w": 40.0, "right.w": 35.0}
     y, dx = d.g(0.0, x, u), d.f(0.0, x, u)
     for side, k in (("left", 1), ("right", 2)):
@@ -508,19 +508,21 @@ def test_substep_limit_keeps_rk4_inside_its_stability_region():
     """The sub-step the adapter takes (issue 7) bounds h |mu| <= 2.1 for every eigenvalue mu of the
     numerical Jacobian (RK4's stability region has a radius >= 2.62 in the left half-plane), at rest, at
     speed, under load and with a large load-dependent friction."""
+    shadow = [0.0] * (len(BevelDifferential.STATES) - 7)          # the (inactive) shadow states
     for pars, x, u in (({}, [0.0] * 7, {"input.w": 0.0, "left.w": 0.0, "right.w": 0.0}),
                        ({}, [0.03, 90.0, 92.0, 0.02, 0.02, 0.0, 0.0], {"input.w": 280.0, "left.w": 90.0,
                                                                       "right.w": 92.0}),
                        ({"mu_side": 0.6}, [0.03, 50.0, 50.1, 0.04, 0.04, 0.0, 0.0],
                         {"input.w": 154.2, "left.w": 50.0, "right.w": 50.1})):
+        x = x + shadow
         d = BevelDifferential(**pars)
         h = min(d.MAX_SUBSTEP, d.substep_limit(0.0, x, u))
-        f0 = np.array(d.f(0.0, x, u))
+        f0 = np.array(d.f(0.0, x, u))[:7]
         jac = np.zeros((7, 7))
         for j in range(7):
             xp = list(x)
             xp[j] += 1e-7
-            jac[:, j] = (np.array(d.f(0.0, xp, u)) - f0) / 1e-7
+            jac[:, j] = (np.array(d.f(0.0, xp, u))[:7] - f0) / 1e-7
         mu = np.linalg.eigvals(jac)
         assert h * max(abs(mu)) <= 2.1 * 1.001
         # and not needlessly small: the defaults take 0.68 ms; a load-dependent friction is regularised

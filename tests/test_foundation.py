@@ -75,7 +75,11 @@ def test_fmu_info_shows_units_and_types_on_every_port_variable(fmu_path):
 
 def test_model_structure_lists_only_real_feedthrough(fmu_path):
     md = read_model_description(str(fmu_path("Inertia")))
-    assert all(o.dependencies == [] for o in md.outputs)  # an inertia's speed depends on no input directly
+    deps = {o.variable.name: sorted(d.name for d in o.dependencies) for o in md.outputs}
+    # an inertia's speed depends on no input directly; the free acceleration at one flange (shadow
+    # inertias) on the torque at the other
+    assert deps["flange_a.w"] == deps["flange_b.w"] == deps["flange_a.J"] == deps["kinetic_energy"] == []
+    assert deps["flange_a.a"] == ["flange_b.tau"] and deps["flange_b.a"] == ["flange_a.tau"]
     md = read_model_description(str(fmu_path("Dynamometer")))
     deps = {o.variable.name: sorted(d.name for d in o.dependencies) for o in md.outputs}
     assert deps["flange.tau"] == ["flange.w", "w_set"]

@@ -175,7 +175,7 @@ def test_differential_jacobian_matches_forward_differences(variant):
             d.slip_dir = 0.0 if d.stuck else rng.choice([-1.0, 1.0])
         w = rng.uniform(-5, 80)
         x = [rng.uniform(-0.05, 0.05), w + rng.uniform(-3, 3), w + rng.uniform(-3, 3),
-             rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), 0.0, 0.0]
+             rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), 0.0, 0.0] + [0.0] * (len(d.STATES) - 7)
         if trial % 4 == 0:
             x[1] = x[2] = w
         u = {"input.w": d.a1 * w + rng.uniform(-5, 5), "left.w": x[1] + rng.uniform(-1, 1),
