@@ -162,10 +162,13 @@ def test_vehicle_stiff_jacobian_matches_forward_differences():
     assert worst < 1e-4, worst
 
 
+@pytest.mark.parametrize("shadow", [False, True])
 @pytest.mark.parametrize("variant", ["open", "divided", "limited_slip", "locked"])
-def test_differential_jacobian_matches_forward_differences(variant):
+def test_differential_jacobian_matches_forward_differences(variant, shadow):
     """The differential's exact Jacobian (chain rule through ``_solve``) within 1e-3 of forward
-    differences (their truncation and round-off error at these torques is ~1e-4 relative)."""
+    differences (their truncation and round-off error at these torques is ~1e-4 relative); with a
+    shadow of the gearbox's inertia (``components.shadow``) its speed is a sixth stiff state and the
+    step integrals of the drive-shaft torque and power two more tails."""
     rng = random.Random(2)
     worst = 0.0
     for trial in range(100):
@@ -180,16 +183,25 @@ def test_differential_jacobian_matches_forward_differences(variant):
             x[1] = x[2] = w
         u = {"input.w": d.a1 * w + rng.uniform(-5, 5), "left.w": x[1] + rng.uniform(-1, 1),
              "right.w": x[2] + rng.uniform(-1, 1)}
+        stiff = (0, 1, 2, 3, 4)
+        if shadow:
+            u.update({"input.J": rng.uniform(0.05, 0.6), "input.a": rng.uniform(-50, 50)})
+            x = d.begin_step(0.0, 0.01, x, u)
+            x[8] += rng.uniform(-3, 3)
+            stiff += (8,)
         f0, jac = d.f_with_jacobian(0.0, x, u)
-        fd = numerical(d.f, 0.0, x, u, (0, 1, 2, 3, 4), f0)
-        for r in range(5):
-            for c in range(5):
+        fd = numerical(d.f, 0.0, x, u, stiff, f0)
+        assert jac.dense[0] == stiff
+        for r in range(len(stiff)):
+            for c in range(len(stiff)):
                 ref = fd.dense[1][r][c]
                 worst = max(worst, abs(jac.dense[1][r][c] - ref) / (abs(ref) + 1.0))
         fd_tails = {k: dict(row) for k, row in fd.tails}
-        for k, row in jac.tails:
-            for j, value in row:
+        jac_tails = {k: dict(row) for k, row in jac.tails}
+        for k in set(fd_tails) | set(jac_tails):         # every tail entry, on either side
+            for j in set(fd_tails.get(k, {})) | set(jac_tails.get(k, {})):
                 ref = fd_tails.get(k, {}).get(j, 0.0)
+                value = jac_tails.get(k, {}).get(j, 0.0)
                 worst = max(worst, abs(value - ref) / (abs(ref) + 1.0))
     assert worst < 1e-3, worst
 
