@@ -80,6 +80,7 @@ import math
 from . import maps, shadow
 from . import quantities as q
 from .declare import Component, Input, Output, Parameter, ParameterError, RotationalPort, State
+from .jacobian import fastest_eigenvalue
 
 RPM = math.pi / 30.0
 _DEPS = ("lockup", "pump.w", "turbine.w")
@@ -94,6 +95,11 @@ class _ConverterBase(Component):
     #: Largest RK4 sub-step: the plastic flow's rate 1 / PLASTIC_TIME (lambda h = 1); the rest is not
     #: stiff (the speeds are held inputs, the slip angle grows at the held slip).
     MAX_SUBSTEP = PLASTIC_TIME
+    #: A relaxed slip angle (the clutch open) whose spring torque is below this [N m] is set to 0.
+    SNAP_TORQUE = 1e-6
+    #: With shadows: RK4 sub-step times the damper's or the fluid slip's rate (phase error per sub-step
+    #: ~ 0.7^5 / 120 = 1.4e-3 rad on the damper mode).
+    ACCURACY = 0.7
     #: No mode attributes: nothing to save to undo a step.
     MODES = ()
     DEFAULT_EXPERIMENT = {"start_time": 0.0, "stop_time": 1.0, "step_size": 1e-3}
@@ -194,6 +200,37 @@ class _ConverterBase(Component):
 
     def begin_step(self, t, h, x, u):
         return self._shadow.begin(h, x, u)
+
+    def discrete_update(self, t, x, u):
+        """With the clutch open, a slip angle whose spring torque has relaxed below ``SNAP_TORQUE`` is
+        set to 0 and its energy ``k theta^2 / 2`` booked as loss (what the plastic flow would dissipate
+        in the end): the relaxation, rate 1 / PLASTIC_TIME, then no longer bounds the sub-step."""
+        th = x[0]
+        if th != 0.0 and self._capacity(u) <= 0.0 and self.lockup_stiffness * abs(th) < self.SNAP_TORQUE:
+            x = list(x)
+            x[0], x[1] = 0.0, x[1] + 0.5 * self.lockup_stiffness * th * th
+        return x
+
+    def substep_limit(self, t, x, u):
+        """RK4's sub-step: ``PLASTIC_TIME`` while the plastic flow may act (the clutch slipping or within
+        20 % of its capacity, or open with the spring relaxing); else, with shadows (``components.shadow``),
+        ``ACCURACY / rate`` on the stuck clutch's damper against the shadow inertias (rate: the fastest
+        eigenvalue of ``theta'' + d M theta' + k M theta = 0``, ``M`` the sum of their ``1 / J``) or on the
+        open fluid path's slip (rate ``M |T_p| / |slip|``, the coupling torque being about linear in the
+        slip); no limit without shadows (the speeds are held: only the plastic flow is stiff)."""
+        wp, wt = self._shadow.speeds(x, u)
+        cap, th, slip = self._capacity(u), x[0], wp - wt
+        k, d = self.lockup_stiffness, self.lockup_damping
+        if (cap <= 0.0 and th != 0.0) or (cap > 0.0 and abs(k * th + d * slip) > 0.8 * cap):
+            return self.PLASTIC_TIME
+        M = sum(1.0 / u[jn] for _, jn, _, _, _, _, _ in self._shadow.ports if u.get(jn, 0.0) > 0.0)
+        if M == 0.0:
+            return math.inf
+        if cap > 0.0:
+            rate = fastest_eigenvalue(d * M, math.sqrt(k * M))
+        else:
+            rate = M * abs(self._fluid_held(wp, wt)[0]) / max(abs(slip), 0.05 * abs(wp), 1.0)
+        return self.ACCURACY / rate if rate > 0.0 else math.inf
 
     def f(self, t, x, u):
         wp, wt = self._shadow.speeds(x, u)

@@ -93,7 +93,7 @@ from . import quantities as q
 from . import shadow
 from .declare import Component, Output, Parameter, ParameterError, RotationalPort, State
 from .friction import coulomb_viscous, stable_v_reg
-from .jacobian import StiffJacobian
+from .jacobian import StiffJacobian, fastest_eigenvalue
 
 VARIANTS = ("open", "divided", "limited_slip", "locked")
 _ALL = ("input.w", "left.w", "right.w")
@@ -105,12 +105,6 @@ def _on_sides(g):
     """A gradient on (phi_drive, sigma, delta, phi_left, phi_right) -> on the states (phi_drive, w_L, w_R,
     phi_left, phi_right): sigma = (w_L + w_R)/2, delta = (w_L - w_R)/2."""
     return (g[0], 0.5 * (g[1] + g[2]), 0.5 * (g[1] - g[2]), g[3], g[4])
-
-
-def _fastest_eigenvalue(damping_rate: float, omega: float) -> float:
-    """|mu|max of ``x'' + damping_rate x' + omega^2 x = 0``."""
-    half = 0.5 * damping_rate
-    return half + math.sqrt(half * half - omega * omega) if half > omega else omega
 
 
 class BevelDifferential(Component):
@@ -279,7 +273,7 @@ class BevelDifferential(Component):
         lam_d = self._lam_d + (self.a2 * self.a2 * self.T_spider + 2.0 * c_side) / (vr2 * 2.0 * self.J_diff)
         lam_c = self._lam_c + 0.5 * self.a1 * self.a1 * (self.T_pinion_bearing + self._loss_mesh * abs(m_in)) \
             / (self.w_reg * self._amb)
-        return 2.1 / max(_fastest_eigenvalue(lam_d, self._om_d), _fastest_eigenvalue(lam_c, self._om_c))
+        return 2.1 / max(fastest_eigenvalue(lam_d, self._om_d), fastest_eigenvalue(lam_c, self._om_c))
 
     # ------------------------------------------------------------------ dynamics
     def _solve(self, x, u):

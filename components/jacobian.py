@@ -11,6 +11,7 @@ with the rows of the other states on the stiff columns (``tails``: the energy ac
 """
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 
@@ -41,6 +42,12 @@ class StiffJacobian(NamedTuple):
     tails: tuple = ()
     pattern: int = 0
     dense: object = None
+
+
+def fastest_eigenvalue(damping_rate: float, omega: float) -> float:
+    """|mu|max of ``x'' + damping_rate x' + omega^2 x = 0`` (what bounds an explicit sub-step)."""
+    half = 0.5 * damping_rate
+    return half + math.sqrt(half * half - omega * omega) if half > omega else omega
 
 
 #: Relative perturbation of the forward differences (about sqrt of the double precision epsilon).
