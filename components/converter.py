@@ -68,6 +68,14 @@ these maps and a coupled time-domain run). Larger ``k`` with the same ``d``
 loses the Jacobi margin (``d = h k`` is neutral). At full engine torque
 (300 N m) the locked clutch twists 0.06 rad.
 
+**Shadow inertias** (``components.shadow``; a scenario's ``algorithm: shadow_inertias``): with
+``pump.J``/``pump.a`` and ``turbine.J``/``turbine.a`` connected (from the engine and the gearbox
+input) the converter integrates copies of the engine's and the turbine side's inertias over each
+step, driven by its own torques, instead of holding the two speeds, and publishes the step means
+of its port torques and powers: the damper's mode is then solved inside this FMU, and the drive
+cycles step the drive line at 20 ms (``scenarios/udds.yaml``). The RK4 sub-step then follows the
+stiffness (``substep_limit``).
+
 **Energies** (state ``E_loss``; outputs ``energy_loss``, ``potential_energy``):
 ``T_p w_p - T_t w_t = power_loss + d/dt(k theta^2/2)`` exactly; when the clutch
 opens, the spring energy released by the plastic flow goes into ``E_loss``. So pump work in = turbine work out + ``energy_loss`` + the change of

@@ -120,6 +120,9 @@ class RotationalPort:
     shadow: bool = False
     #: Inputs that the inertia side's ``<name>.a`` depends on directly (the torques at its other ports).
     shadow_depends_on: tuple = ()
+    #: A compliance port without a shadow that still publishes its step-mean power ``<name>.P`` (the
+    #: differential's half shafts: the power bonds of a shadow-coupled drive line read it).
+    mean_power: bool = False
     w_min: float = -INF
     w_max: float = INF
     tau_min: float = -INF
@@ -152,10 +155,16 @@ class RotationalPort:
                 Output(self.tau, q.TORQUE, tau_doc, self.depends_on))
 
     def shadow_variables(self):
-        """(inputs, outputs) of the shadow-inertia coupling (``components.shadow``); empty without ``shadow``."""
+        """(inputs, outputs) of the shadow-inertia coupling (``components.shadow``); empty without ``shadow``
+        (or ``mean_power``)."""
+        n = self.name
+        power = Output(f"{n}.P", q.POWER, f"Power through the port, tau*w: the mean over the last step (along "
+                       "the shadow speed with a shadow, at the held speed without); before the first step the "
+                       "instantaneous value", self.depends_on)
+        if self.mean_power and self.outputs == "tau" and not self.shadow:
+            return (), (power,)
         if not self.shadow:
             return (), ()
-        n = self.name
         if self.outputs == "w":
             return (), (
                 Output(f"{n}.J", q.INERTIA, f"Inertia that {n}.w belongs to, seen at the port (shadow-inertia "
@@ -166,8 +175,7 @@ class RotationalPort:
             (Input(f"{n}.J", q.INERTIA, f"Inertia of the body whose speed {n}.w is (from its {n}.J; 0: no "
                    "shadow, the speed is held over the step)", 0.0, 0.0, INF),
              Input(f"{n}.a", q.ANGULAR_ACCELERATION, f"Free acceleration of that body (from its {n}.a)", 0.0)),
-            (Output(f"{n}.P", q.POWER, f"Power through the port, tau*w (with a shadow: the mean over the last "
-                    "step along the shadow speed)", self.depends_on),))
+            (power,))
 
 
 def _kind_of(value) -> str:

@@ -134,8 +134,10 @@ class BevelDifferential(Component):
     PORTS = (
         RotationalPort("input", "in", "tau", "drive shaft from the transmission output", depends_on=("input.w",),
                        shadow=True),
-        RotationalPort("left", "out", "tau", "left half shaft to the wheel", depends_on=("left.w",)),
-        RotationalPort("right", "out", "tau", "right half shaft to the wheel", depends_on=("right.w",)),
+        RotationalPort("left", "out", "tau", "left half shaft to the wheel", depends_on=("left.w",),
+                       mean_power=True),
+        RotationalPort("right", "out", "tau", "right half shaft to the wheel", depends_on=("right.w",),
+                       mean_power=True),
     )
     PARAMETERS = (
         Parameter("variant", "open", "open | divided | limited_slip | locked", None),
@@ -280,7 +282,7 @@ class BevelDifferential(Component):
         """Everything f and g need: accelerations, torques, friction, losses (a dict)."""
         a1, a2 = self.a1, self.a2
         th_p, wL, wR, thL, thR = x[0], x[1], x[2], x[3], x[4]
-        w_t, wWL, wWR = self._shadow.speeds(x, u)[0], u["left.w"], u["right.w"]
+        w_t, wWL, wWR = self._shadow.speeds(x, u)
         wH = 0.5 * (wL + wR)
         wD = a1 * wH
         wB = 0.5 * a2 * (wL - wR)
@@ -350,7 +352,7 @@ class BevelDifferential(Component):
     def _derivatives(self, x, u, s):
         p_loss = s["p_D"] + s["p_H"] + s["p_P"] + s["p_S"] + s["p_lsd"] + s["p_shaft"]
         return [s["dth_p"], s["aL"], s["aR"], s["dthL"], s["dthR"], s["wB"], p_loss] + \
-            self._shadow.rates(x, u, (s["m_in"],))
+            self._shadow.rates(x, u, (s["m_in"], s["m_L"], s["m_R"]))
 
     def f_with_jacobian(self, t, x, u, jacobian=True):
         """``(f, StiffJacobian)`` for the adapter's ROS2 (``fmu_adapter.integrators``): the exact
@@ -431,20 +433,41 @@ class BevelDifferential(Component):
                 (0.0, 1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0, 0.0))
         loss = _on_sides(loss)
         J_in = u.get("input.J", 0.0)
+        shafts = self._half_shaft_tails(s)
         if J_in <= 0.0:
-            tails = ((5, self._spider_row), (6, tuple(zip(_STIFF_STATES, loss))))
+            k_in = self._shadow.ports[0][4]
+            w_in, grad_m = s["w_t"], self._grad_m_in()
+            tails = ((5, self._spider_row), (6, tuple(zip(_STIFF_STATES, loss))),
+                     (k_in + 1, tuple(zip(_STIFF_STATES, grad_m))),
+                     (k_in + 2, tuple(zip(_STIFF_STATES, tuple(w_in * g for g in grad_m))))) + shafts
             return StiffJacobian((), None, 0.0, tails, 0, (_STIFF_STATES, rows))
-        return self._shadow_jacobian(s, J_in, rows, loss)
+        return self._shadow_jacobian(s, J_in, rows, loss, shafts)
 
-    def _shadow_jacobian(self, s, J_in, rows, loss):
+    def _grad_m_in(self):
+        """d M_DRE / d(phi_drive, w_L, w_R, phi_left, phi_right)."""
+        dd, a1 = self.d_drive, self.a1
+        return (self.k_drive, -0.5 * dd * a1, -0.5 * dd * a1, 0.0, 0.0)
+
+    def _half_shaft_tails(self, s):
+        """Rows of the step integrals of the half-shaft torques and powers (``mean_power`` ports, at the
+        held wheel speeds): ``M_L = k_left phi_left + d_left (w_L - w_wheel)``, likewise right."""
+        (_, _, _, _, k_l, _, _), (_, _, _, _, k_r, _, _) = self._shadow.ports[1:]
+        out = ()
+        for k, w_state, phi_state, kk, dd, w_wheel in ((k_l, 1, 3, self.k_left, self.d_left, s["wL"] - s["dthL"]),
+                                                     (k_r, 2, 4, self.k_right, self.d_right, s["wR"] - s["dthR"])):
+            out += ((k + 1, ((w_state, dd), (phi_state, kk))),
+                    (k + 2, ((w_state, w_wheel * dd), (phi_state, w_wheel * kk))))
+        return out
+
+    def _shadow_jacobian(self, s, J_in, rows, loss, shafts):
         """The Jacobian with the input's shadow speed ``w_s`` (``components.shadow``) as a sixth stiff
         state: ``w_s`` enters only through ``M_DRE`` (as ``d_drive w_s``, where the drive-shaft twist
         enters as ``k_drive phi_drive``: its column is the twist's scaled by ``d_drive / k_drive``), the
         twist's rate (1) and the shaft damping loss; its own rate is ``a - M_DRE / J``."""
-        kd, dd, a1 = self.k_drive, self.d_drive, self.a1
+        kd, dd = self.k_drive, self.d_drive
         ws, m_in = s["w_t"], s["m_in"]
         c = dd / kd
-        grad_m = (kd, -0.5 * dd * a1, -0.5 * dd * a1, 0.0, 0.0, dd)       # d M_DRE / d(stiff states)
+        grad_m = self._grad_m_in() + (dd,)                                  # d M_DRE / d(stiff states)
         dense = (rows[0] + (1.0,), rows[1] + (c * rows[1][0],), rows[2] + (c * rows[2][0],),
                  rows[3] + (0.0,), rows[4] + (0.0,), tuple(-g / J_in for g in grad_m))
         stiff = _STIFF_STATES + (self._shadow.ports[0][4],)
@@ -452,7 +475,7 @@ class BevelDifferential(Component):
         tails = ((5, self._spider_row),
                  (6, tuple(zip(stiff, loss + (c * loss[0] + 2.0 * dd * s["dth_p"],)))),
                  (k_ws + 1, tuple(zip(stiff, grad_m))),
-                 (k_ws + 2, tuple(zip(stiff, tuple(ws * g for g in grad_m[:-1]) + (ws * dd + m_in,)))))
+                 (k_ws + 2, tuple(zip(stiff, tuple(ws * g for g in grad_m[:-1]) + (ws * dd + m_in,))))) + shafts
         return StiffJacobian((), None, 0.0, tails, 0, (stiff, dense))
 
     def discrete_update(self, t, x, u):
@@ -505,7 +528,7 @@ class BevelDifferential(Component):
         f_t1 = (s["m_in"] - s["t_D"] - self.I_DRE * a_D) / self.r_DRE
         g1 = s["p_D"] + s["p_H"]
         g2 = s["p_P"] + s["p_S"] + s["p_lsd"]
-        return self._shadow.outputs(x, u, (s["m_in"],), {
+        return self._shadow.outputs(x, u, (s["m_in"], s["m_L"], s["m_R"]), {
             "left.tau": s["m_L"], "right.tau": s["m_R"],
             "side_gear_torque_left": s["m_L"], "side_gear_torque_right": s["m_R"], "drive_torque": s["m_in"],
             "w_side_left": s["wL"], "w_side_right": s["wR"], "w_housing": s["wH"],

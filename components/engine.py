@@ -304,21 +304,27 @@ class MeanValueEngine(Component):
     def indicated_torque(self, x):
         return self.c_T * x[5] * self.combustion_factor(x[1])
 
-    def _idle_command(self, x, u):
-        """Unsaturated idle valve command: PID on speed, the D part on the crank acceleration."""
+    def _idle_command(self, x, u, brake=None):
+        """Unsaturated idle valve command: PID on speed, the D part on the crank acceleration (``brake``:
+        the brake torque ``T_i - T_f - T_p`` at ``x`` if the caller has it)."""
         w = x[1]
-        brake = self.indicated_torque(x) - self.friction_torque(w) - self.pumping_torque(w, x[0])
+        if brake is None:
+            brake = self.indicated_torque(x) - self.friction_torque(w) - self.pumping_torque(w, x[0])
         accel = (brake - u["crankshaft.tau"]) / self.J_e
         return self.idle_kp * (self.idle_speed - w) + self.idle_ki * x[6] - self.idle_kd * accel
 
-    def idle_valve(self, x, u):
-        v = self._idle_command(x, u)
-        return 0.0 if v < 0.0 else (1.0 if v > 1.0 else v)
+    @staticmethod
+    def _valve(command):
+        return 0.0 if command < 0.0 else (1.0 if command > 1.0 else command)
 
-    def _flows(self, x, u):
+    def idle_valve(self, x, u):
+        return self._valve(self._idle_command(x, u))
+
+    def _flows(self, x, u, valve=None):
         P_m, w = x[0], x[1]
         pri = pressure_ratio_influence(P_m / self.P_atm)
-        valve = self.idle_valve(x, u)
+        if valve is None:
+            valve = self.idle_valve(x, u)
         m_dot_ai = (self.MAX * throttle_characteristic(u["throttle"]) + self.idle_air_max * valve) * pri
         m_air = self._k_m * P_m
         eta = self.eta_vol(w, m_air)
@@ -383,10 +389,11 @@ class MeanValueEngine(Component):
 
     def f(self, t, x, u):
         P_m, w = x[0], x[1]
-        m_dot_ai, m_dot_ao, m_air, eta, valve = self._flows(x, u)
-        dP = self._k_p * (m_dot_ai + u["vacuum_booster_flow"] - m_dot_ao)
         T_i = self.indicated_torque(x)
         T_fp = self.friction_torque(w) + self.pumping_torque(w, P_m)
+        command = self._idle_command(x, u, T_i - T_fp)
+        m_dot_ai, m_dot_ao, m_air, eta, _ = self._flows(x, u, self._valve(command))
+        dP = self._k_p * (m_dot_ai + u["vacuum_booster_flow"] - m_dot_ao)
         dw = (T_i - T_fp - u["crankshaft.tau"]) / self.J_e
         rate = self._stage_rate * (w if w > self.w_delay_min else self.w_delay_min)
         q_in = self._charge * eta * m_air
@@ -395,7 +402,7 @@ class MeanValueEngine(Component):
         d3 = rate * (x[3] - x[4])
         d4 = rate * (x[4] - x[5])
         e = self.idle_speed - w
-        dz = e * _windup_factor(self._idle_command(x, u), 0.0, 1.0, e, ANTI_WINDUP_BAND)
+        dz = e * _windup_factor(command, 0.0, 1.0, e, ANTI_WINDUP_BAND)
         return [dP, dw, d1, d2, d3, d4, dz, m_dot_ao * self.combustion_factor(w) / self.AFR, T_i * w, T_fp * w]
 
     def g(self, t, x, u):

@@ -30,6 +30,8 @@ states stay constant and the torque output is the instantaneous one, as without 
 States (appended to the component's own, declared by :func:`states`): the length of the current
 communication step (set by ``begin_step``, constant over the step; 0 before the first step), then per
 shadowed port the shadow speed and the integrals of the port torque and the port power over the step.
+A ``mean_power`` port (the differential's half shafts) has the same three states without the shadow:
+its speed is the held input, and it publishes the step mean of its power (not of its torque).
 """
 from __future__ import annotations
 
@@ -42,7 +44,7 @@ def states(ports) -> tuple:
     the component's ``STATES``."""
     out = [State("shadow_step", q.TIME, "Length of the current communication step (shadow coupling)", 0.0)]
     for p in ports:
-        if p.shadow:
+        if p.shadow or p.mean_power:
             out += [State(f"{p.name}_shadow_w", q.ANGULAR_VELOCITY, f"Shadow speed of {p.name}.w over the step",
                           0.0, 1e5),
                     State(f"{p.name}_shadow_torque_integral", q.ANGULAR_IMPULSE,
@@ -59,9 +61,10 @@ class ShadowPorts:
         self.ports = []
         k = first + 1
         for p in ports:
-            if p.shadow:
+            if p.shadow or p.mean_power:        # a mean-power port: no J input, so never a shadow
                 sign = -1.0 if p.flow == "in" else 1.0
-                self.ports.append((p.w, f"{p.name}.J", f"{p.name}.a", sign, k, p.tau, f"{p.name}.P"))
+                jn = f"{p.name}.J" if p.shadow else None
+                self.ports.append((p.w, jn, f"{p.name}.a", sign, k, p.tau, f"{p.name}.P"))
                 k += 3
         self.count = k - first
 
@@ -72,12 +75,12 @@ class ShadowPorts:
     def rates(self, x, u, torques) -> list:
         """Derivatives of the shadow states, given the compliance's port torques (one per shadowed port)."""
         out = [0.0]
-        for (_, jn, an, sign, k, _, _), tau in zip(self.ports, torques):
+        for (wn, jn, an, sign, k, _, _), tau in zip(self.ports, torques):
             J = u.get(jn, 0.0)
             if J > 0.0:
                 out += [u[an] + sign * tau / J, tau, tau * x[k]]
             else:
-                out += [0.0, 0.0, 0.0]
+                out += [0.0, tau, tau * u[wn]]
         return out
 
     def begin(self, h, x, u) -> list:
@@ -89,12 +92,14 @@ class ShadowPorts:
         return x
 
     def outputs(self, x, u, torques, out: dict) -> dict:
-        """Port torques and powers into ``out``: the step means while the port has a shadow and a step was
-        taken, else the instantaneous torque (and its power at the held speed)."""
+        """Port torques and powers into ``out``. Once a step was taken the power is its mean over the step;
+        the torque too while the port has a shadow, else it is the instantaneous one. Before the first
+        step both are instantaneous."""
         h = x[self.step]
         for (wn, jn, _, _, k, tn, pn), tau in zip(self.ports, torques):
-            if h > 0.0 and u.get(jn, 0.0) > 0.0:
-                out[tn], out[pn] = x[k + 1] / h, x[k + 2] / h
+            if h > 0.0:
+                out[tn] = x[k + 1] / h if u.get(jn, 0.0) > 0.0 else tau
+                out[pn] = x[k + 2] / h
             else:
                 out[tn], out[pn] = tau, tau * u[wn]
         return out

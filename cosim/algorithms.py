@@ -219,11 +219,33 @@ def swept(groups: list, jacobi_groups=()) -> list:
 
 def shadow_first(groups: list, compliances: set) -> list:
     """``groups`` with the ``compliances`` of the shadow-inertia coupling taken out and stepped first,
-    together: they integrate the inertias' shadows from the values at ``t`` and publish the step means
-    of their torques, which the inertias then step with (``components.shadow``)."""
-    first = [n for g in groups for n in g if n in compliances]
+    one after another (in the order of ``groups``): they integrate the inertias' shadows from the values
+    at ``t`` and publish the step means of their torques, which the inertias then step with
+    (``components.shadow``)."""
+    first = [[n] for g in groups for n in g if n in compliances]
     rest = [[n for n in g if n not in compliances] for g in groups]
-    return [first] + [g for g in rest if g]
+    return first + [g for g in rest if g]
+
+
+def shadow_refreshes(groups: list, shadow_connections, connections) -> dict:
+    """Before stepping the compliance of group ``i``: the inertias whose free acceleration it takes and
+    that take a torque from a compliance stepped before it in this step. Their outputs are read again
+    at ``t`` with that new torque (``<port>.a`` feeds through from the torques at their other ports),
+    so the compliances are swept (Gauss-Seidel) rather than coupled to each other explicitly through
+    the small inertia between them (the gearbox between the converter and the differential)."""
+    out = {}
+    stepped = set()
+    for i, group in enumerate(groups):
+        name = group[0]
+        sources = {c.source[0] for c in shadow_connections if c.target[0] == name}
+        refresh = sorted(n for n in sources
+                         if any(c.target[0] == n and c.source[0] in stepped for c in connections))
+        if refresh:
+            out[i] = refresh
+        stepped.add(name)
+        if name not in {c.target[0] for c in shadow_connections}:
+            break
+    return out
 
 
 # --------------------------------------------------------------------------- the stepper
@@ -248,8 +270,11 @@ class Stepper:
         #: compliances of the shadow-inertia coupling: first, and never refreshed (their torque outputs
         #: are the means over the step just taken)
         self.shadowed = {c.target[0] for c in shadow}
+        self.pre_refresh = {}
         if shadow:
             stepped = shadow_first(stepped, self.shadowed)
+            self.pre_refresh = {i: [system[n] for n in names] for i, names in
+                                shadow_refreshes(stepped, shadow, scenario.connections).items()}
         self.groups = [[system[n] for n in g] for g in stepped]
         #: swept alone inside a loop: re-reading its outputs at the step start (``_refresh``) would give
         #: its consumers stepped before it and after it different values of one feedthrough output
@@ -291,6 +316,13 @@ class Stepper:
         """Signal -> feedthrough -> output: re-read such outputs at ``t`` with the signals at ``t``,
         so that consumers do not see them one step late (a torque command through a TorqueSource)."""
         for inst in self.refresh:
+            self._exchange(inst, t, h, published=True)
+            inst.pub = inst.cur
+            inst.hist_v[-1] = inst.cur
+
+    def _refresh_shadows(self, gi, t, h):
+        """``shadow_refreshes``: the inertias' outputs at ``t`` again, with the torques just published."""
+        for inst in self.pre_refresh[gi]:
             self._exchange(inst, t, h, published=True)
             inst.pub = inst.cur
             inst.hist_v[-1] = inst.cur
@@ -362,7 +394,9 @@ class Stepper:
         if self.single_rate:
             fill = self._fill
             keep = self.keep
-            for group in self.groups:
+            for gi, group in enumerate(self.groups):
+                if gi in self.pre_refresh:
+                    self._refresh_shadows(gi, t, h)
                 for inst in group:
                     fill(inst, t, h)
                     inst.push(t)
@@ -381,7 +415,7 @@ class Stepper:
                         if len(ht) > keep:
                             del ht[0], hv[0]
             return
-        for group in self.groups:
+        for gi, group in enumerate(self.groups):
             due = []
             for inst in group:
                 m = inst.step_multiple
@@ -389,6 +423,8 @@ class Stepper:
                     due.append((inst, h))
                 elif k % m == 0:
                     due.append((inst, min(m * h, self.stop_time - t)))
+            if due and gi in self.pre_refresh:
+                self._refresh_shadows(gi, t, h)
             for inst, H in due:
                 self._fill(inst, t, H)
                 inst.push(t)
@@ -396,9 +432,12 @@ class Stepper:
                 inst.just_stepped = False
             for inst, H in due:
                 inst.just_stepped = True
+                inst.macro_step = H
                 inst.do_step(t, H)
                 inst.pull(t + H)
-                if H == h:
+                if H == h or inst.name in self.shadowed:
+                    # a compliance of the shadow coupling: its step means are for the inertias that step
+                    # now, over the same interval (the scenario checks they share its step_multiple)
                     self._publish(inst, t_end)
                 else:
                     inst.pending = t + H
@@ -406,7 +445,7 @@ class Stepper:
             if inst.pending is not None and inst.pending <= t_end + 1e-9 * h:
                 inst.pending = None
                 self._publish(inst, t_end)
-            elif inst.step_multiple > 1:
+            elif inst.step_multiple > 1 and not (inst.just_stepped and inst.name in self.shadowed):
                 inst.pub_prev = inst.pub  # held: no new value this base step
 
     # ------------------------------------------------------------ rollback support

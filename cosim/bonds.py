@@ -12,9 +12,10 @@ and the accumulated difference
 
 is energy the coupling created (< 0) or destroyed (> 0): the coupling
 error made visible. ``max_power_difference`` is the largest
-``|P_up - P_down|`` over the steps. A compliance that couples with shadow
-inertias (``components.shadow``) holds neither its torque nor its speed over
-the step: its side is its own step-mean port power ``<port>.P``.
+``|P_up - P_down|`` over the steps. With shadow inertias
+(``components.shadow``) a compliance holds neither its torque nor its speed
+over the step: its side is its own step-mean port power ``<port>.P`` (also on
+its ports without a shadow that publish one, the differential's half shafts).
 """
 from __future__ import annotations
 
@@ -60,7 +61,8 @@ def _power(inst, kind, i, j):
 
 
 class BondMeter:
-    """``shadowed``: the (instance, port) sides that couple with shadow inertias (their ``<port>.P``)."""
+    """``shadowed``: the (instance, port) sides read by their step-mean power ``<port>.P`` (a compliance
+    coupled with shadow inertias, ``components.shadow``)."""
 
     def __init__(self, system, bonds: list, shadowed=frozenset()):
         self.results = [BondResult(b.name) for b in bonds]
@@ -68,14 +70,31 @@ class BondMeter:
                         _side(system, *b.downstream, tuple(b.downstream) in shadowed)) for b in bonds]
 
     def update(self, h: float):
-        """Accumulate one communication step of length ``h`` (after it was accepted)."""
+        """Accumulate one base step of length ``h`` (after it was accepted). A multi-rate side counts once
+        per step of its own, when it publishes, over that step (``macro_step``): its held input and the
+        trapezoid of its outputs over the step it took, not over the base steps in between."""
         for res, (up, down) in zip(self.results, self._sides):
-            p_up, p_down = _power(*up), _power(*down)
-            res.energy_upstream += p_up * h
-            res.energy_downstream += p_down * h
-            d = p_up - p_down
-            if d > res.max_power_difference or -d > res.max_power_difference:
-                res.max_power_difference = abs(d)
+            e_up, p_up = _energy(up, h)
+            e_down, p_down = _energy(down, h)
+            res.energy_upstream += e_up
+            res.energy_downstream += e_down
+            if p_up is not None and p_down is not None:
+                d = p_up - p_down
+                if d > res.max_power_difference or -d > res.max_power_difference:
+                    res.max_power_difference = abs(d)
+
+
+def _energy(side, h):
+    """(energy, power) of one side over the base step just taken; (0, None) while a multi-rate
+    instance is inside its own step."""
+    inst = side[0]
+    if inst.step_multiple == 1:
+        p = _power(*side)
+        return p * h, p
+    if inst.pub_prev is inst.pub:
+        return 0.0, None
+    p = _power(*side)
+    return p * inst.macro_step, p
 
 
 def summary_table(results: list) -> str:

@@ -125,6 +125,20 @@ def _recorded(scenario, system) -> list:
     return out
 
 
+def _mean_power_sides(scenario, system) -> set:
+    """With ``shadow_inertias``: the bond sides whose compliance publishes its step-mean port power
+    ``<port>.P`` (``components.shadow``: a shadowed or a ``mean_power`` port), which the bond meter reads."""
+    if not scenario.algorithm.shadow_inertias:
+        return set()
+    sides = set()
+    for bond in scenario.bonds:
+        for name, port in (bond.upstream, bond.downstream):
+            variables = system[name].variables
+            if f"{port}.P" in variables and variables[f"{port}.tau"].causality == "output":
+                sides.add((name, port))
+    return sides
+
+
 def run(scenario: Scenario, csv_path: Path | None = None, progress: bool = False) -> RunResult:
     """Run ``scenario``; write the results to ``csv_path`` as the run goes (None: no file)."""
     wall0 = _time.perf_counter()
@@ -144,9 +158,7 @@ def run(scenario: Scenario, csv_path: Path | None = None, progress: bool = False
         try:
             manager = ScenarioManager(system, scenario)
             stepper = Stepper(system, scenario, manager)
-            shadowed = {(c.target[0], c.target[1].rsplit(".", 1)[0]) for c in scenario.shadow_connections
-                        if alg.shadow_inertias}
-            bonds = BondMeter(system, scenario.bonds, shadowed)
+            bonds = BondMeter(system, scenario.bonds, _mean_power_sides(scenario, system))
             energy = EnergyProbe(system, scenario)   # reads its variables at the first and last point only
             stop_makers = [(c, _value_getter(system[c.variable[0]], c.variable[1], True))
                            for c in scenario.stop_conditions]

@@ -957,6 +957,14 @@ class _Builder:
             if value and not self.s.shadow_connections:
                 raise ScenarioError("shadow_inertias: no port connection offers it (an inertia port with "
                                     "<port>.J and <port>.a outputs to a compliance port with those inputs)", loc)
+            if value:
+                for c in self.s.shadow_connections:
+                    (a_name, _), (b_name, _) = c.source, c.target
+                    ma, mb = self.s.components[a_name].step_multiple, self.s.components[b_name].step_multiple
+                    if ma != mb:
+                        raise ScenarioError(f"shadow_inertias: {a_name} (step_multiple {ma}) and {b_name} "
+                                            f"(step_multiple {mb}) are coupled with shadows: they must step "
+                                            "together", loc)
             alg.shadow_inertias = value
         span = self.s.stop_time - self.s.start_time
         if alg.step > span:

@@ -110,6 +110,10 @@ class ComponentSlave(Fmi2Slave):
         self._has_modes = cls.discrete_update is not Component.discrete_update
         self._state_limits = [(s.name, s.limit) for s in cls.STATES]
         self._register()
+        # value reference -> name, for the fast paths of get_real (Real outputs) and set_real (inputs)
+        self._real_output_vr = {vr: v.name for vr, v in self.vars.items()
+                                if v.causality == Fmi2Causality.output and isinstance(v, Real)}
+        self._input_vr = {vr: v.name for vr, v in self.vars.items() if v.causality == Fmi2Causality.input}
 
     # ----------------------------------------------------------------- variables
     def _register(self):
@@ -201,6 +205,27 @@ class ComponentSlave(Fmi2Slave):
             self._states_set[k] = value
             self._outputs = None
         return set_state
+
+    # ----------------------------------------------------------------- exchange (the master's hot path)
+    def get_real(self, vrs):
+        """pythonfmu's ``get_real`` with the outputs computed once per call (not once per variable)."""
+        names = self._real_output_vr
+        if not all(vr in names for vr in vrs):
+            return super().get_real(vrs)
+        outputs = self._current_outputs()
+        if outputs is None:
+            return [math.nan] * len(vrs)
+        return [float(outputs.get(names[vr], math.nan)) for vr in vrs]
+
+    def set_real(self, vrs, values):
+        """pythonfmu's ``set_real``, inputs written straight into the input dict."""
+        names = self._input_vr
+        if not all(vr in names for vr in vrs):
+            return super().set_real(vrs, values)
+        inputs = self._inputs
+        for vr, value in zip(vrs, values):
+            inputs[names[vr]] = value
+        self._outputs = None
 
     # ----------------------------------------------------------------- life cycle
     def exit_initialization_mode(self):

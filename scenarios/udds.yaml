@@ -13,31 +13,37 @@ description: >
   140 km/h at full throttle). The converter's lock-up clutch follows the gearbox's lock-up
   schedule (gearbox.lockup: 3rd above 60 km/h, 4th above 70 km/h, released below 52/62
   km/h, above 60 deg of throttle and during shifts); its elastic element is the lock-up
-  clutch's torsional damper, 1500 N.m/rad and 10 N.m.s/rad (26 N.m/deg: the converter's
-  5000 N.m/rad default is a stiff clutch, which at this step falls into a 66 Hz stick-slip
-  cycle against the drive shaft). Communication step 2 ms: the largest stable step of the
-  driveline's explicit couplings (docs/reference.md: 3 ms already creates energy at the
-  drive shaft in 4th gear); the driver and the car step every 5th step. The driver's 10 ms
-  is a pedal update rate well above a human's; against the monolithic reference (which
-  evaluates the driver continuously) it leaves 0.042 m/s (0.29 %) of speed error over the
-  first 120 s, where 20 ms left 0.076 m/s (0.52 %, mostly at the launch: the hold brake's
-  release time) and 2 ms 0.018 m/s. The car's 10 ms is one ROS2 step of its own integrator
-  (its wheels sit on the tyres' carcass damping, so the
-  half shafts against them are a slow, overdamped coupling, not a stiff one; over the first
-  300 s the fuel and the trace error are the same as with the car at 2 ms, docs/performance.md). The co-simulation's error
-  at 2 ms against the monolithic reference is in docs/reference.md. The driver's look-ahead
+  clutch's torsional damper, 1500 N.m/rad and 10 N.m.s/rad (26 N.m/deg; the converter's
+  5000 N.m/rad default is a stiff clutch). Communication: base step 10 ms, the driver's pedal
+  update (against the monolithic reference, which evaluates the driver continuously, 10 ms
+  leaves 0.042 m/s = 0.29 % of speed error over the first 120 s, 20 ms 0.076 m/s = 0.52 %,
+  mostly at the launch: the hold brake's release time). The drive line (engine, converter,
+  gearbox, differential, car) steps every 20 ms (step_multiple 2) with shadow-inertia
+  coupling (algorithm: shadow_inertias, components/shadow.py): the converter and the
+  differential integrate copies of the engine's and the gearbox's inertias over each step
+  and hand them the step-mean torques, so the lock-up damper and the drive shaft, stiff
+  against those inertias, need no 2 ms step (the explicit coupling's limit: 3 ms already
+  created energy at the drive shaft in 4th gear). Over the full WLTC this takes the fuel to
+  within 0.003 % of the monolithic reference at 47 s of wall time, where the 2 ms explicit
+  coupling took 228 s (docs/performance.md). Each FMU's integrator_step is 20 ms: a bound;
+  the engine, the converter and the gearbox sub-step by their own stiffness (the delay stages,
+  the lock-up clutch's plastic flow and damper, a slipping shift clutch), the differential
+  and the car take one ROS2 step. The co-simulation's error against the monolithic
+  reference is in docs/reference.md. The driver's look-ahead
   input is not used: reading the cycle ahead (lead: 0.5 or 1 s) made the trace error
   worse with this feed-forward (docs/powertrain_scenarios.md). Run: ptcosim run
   scenarios/udds.yaml --plot
 components:
-  engine: {fmu: MeanValueEngine}
-  converter: {fmu: TorqueConverter, parameters: {lockup_stiffness: 1500 N.m/rad, lockup_damping: 10 N.m.s/rad}}
-  gearbox: {fmu: AutomaticTransmission}
-  diff: {fmu: BevelDifferential}
-  car: {fmu: Vehicle, step_multiple: 5, parameters: {road_load_model: 2, integrator_step: 10 ms}}
+  engine: {fmu: MeanValueEngine, step_multiple: 2, parameters: {integrator_step: 20 ms}}
+  converter:
+    fmu: TorqueConverter
+    step_multiple: 2
+    parameters: {lockup_stiffness: 1500 N.m/rad, lockup_damping: 10 N.m.s/rad, integrator_step: 20 ms}
+  gearbox: {fmu: AutomaticTransmission, step_multiple: 2, parameters: {integrator_step: 20 ms}}
+  diff: {fmu: BevelDifferential, step_multiple: 2, parameters: {integrator_step: 20 ms}}
+  car: {fmu: Vehicle, step_multiple: 2, parameters: {road_load_model: 2, integrator_step: 20 ms}}
   driver:
     fmu: Driver
-    step_multiple: 5
     parameters: {mass: 1700 kg, road_load_A: 158.13 N, road_load_B: 2.1483, road_load_C: 0.40510,
                  F_drive_max: 6000 N, F_brake_max: 18405 N, k_p: 1.0, k_i: 0.1, t_filter: 0.5 s,
                  v_standstill: 0.1 m/s, hold_brake: 0.3}
@@ -55,7 +61,7 @@ connections:
 signals:
   driver.target_speed: {csv: cycles/udds.csv, time: cycSecs, value: cycMps, unit: m/s}
 stop: 1369 s
-algorithm: {method: gauss-seidel, step: 2 ms, extrapolation: 0}
+algorithm: {method: gauss-seidel, step: 10 ms, extrapolation: 0, shadow_inertias: true}
 output:
   interval: 100 ms
   variables: [car.speed, car.distance, driver.target_speed, driver.speed_error, driver.throttle, driver.brake,

@@ -3,7 +3,8 @@ description: >
   Scenario 9b: the WLTC class 3b (UN GTR 15: 1800 s, 23.27 km, max 131.3 km/h; low, medium, high and extra-high phases)
   driven by the speed-tracking Driver on the powertrain of scenario 1; everything else as
   scenarios/udds.yaml (EPA road load, driver feed-forward and gains, shift and lock-up schedules,
-  2 ms communication step). Run: ptcosim run scenarios/wltc.yaml --plot
+  the 10 ms base step with the drive line at 20 ms in shadow-inertia coupling). Run: ptcosim
+  run scenarios/wltc.yaml --plot
 signals:
   driver.target_speed: {csv: cycles/wltc_3b.csv, time: cycSecs, value: cycMps, unit: m/s}
 stop: 1800 s

@@ -6,9 +6,11 @@ import math
 
 import numpy as np
 import pytest
+from scipy.linalg import expm
 
 from components.benches import Inertia, Spring
 from components.shadow import inertia_port
+from fmu_adapter.slave import integrate_step
 from cosim import load_scenario, run
 from cosim.errors import ScenarioError
 from cosim.master import SimulationError
@@ -89,14 +91,22 @@ def test_shadow_inertias_needs_gauss_seidel_and_a_port_that_offers_it(tmp_path):
 
 
 def test_a_spring_without_shadow_inputs_holds_the_speeds_as_before():
-    """Unconnected ``<port>.J`` (0): no shadow, the instantaneous torque, the speeds held."""
+    """Unconnected ``<port>.J`` (0): no shadow, the speeds held, the instantaneous torque; after a step
+    the power output is the step mean, here analytic: the twist grows at the held 2 rad/s."""
     s = Spring(c=C, d=2.0)
     u = dict(Spring.default_inputs(), **{"flange_a.w": 3.0, "flange_b.w": 1.0})
-    x = s.begin_step(0.0, 0.01, [0.01] + s.initial_state()[1:], u)
-    assert s.f(0.0, x, u)[0] == 2.0
-    out = s.g(0.0, x, u)
+    x = [0.01] + s.initial_state()[1:]
+    out = s.g(0.0, x, u)                                     # before the first step: instantaneous
     assert out["flange_a.tau"] == out["flange_b.tau"] == pytest.approx(C * 0.01 + 2.0 * 2.0)
     assert out["flange_a.P"] == pytest.approx(out["flange_a.tau"] * 3.0)
+    h = 0.01
+    x = integrate_step(s, 0.0, h, s.begin_step(0.0, h, x, u), u, 1e-3)
+    assert x[0] == pytest.approx(0.01 + 2.0 * h, rel=1e-12)
+    out = s.g(h, x, u)
+    assert out["flange_a.tau"] == pytest.approx(C * (0.01 + 2.0 * h) + 4.0, rel=1e-12)
+    mean = C * (0.01 + 2.0 * h / 2) + 4.0
+    assert out["flange_a.P"] == pytest.approx(mean * 3.0, rel=1e-12)
+    assert out["flange_b.P"] == pytest.approx(mean * 1.0, rel=1e-12)
 
 
 def test_inertia_port_recovers_j_and_the_free_acceleration():
@@ -111,3 +121,51 @@ def test_inertia_port_recovers_j_and_the_free_acceleration():
     assert a_b == pytest.approx((3.0 - 2.0) / 0.25, rel=1e-9)
     out = m.g(0.0, x, u)
     assert (out["flange_a.J"], out["flange_a.a"], out["flange_b.a"]) == pytest.approx((0.25, a_a, a_b))
+
+
+def _chain(tmp_path, step):
+    """A light inertia (0.07 kg m2, the gearbox in 4th) between a damper (1500 N m/rad, 10 N m s/rad: the
+    lock-up clutch's) and a shaft (10000 N m/rad, 2 N m s/rad: the drive shaft), heavy inertias (1 kg m2)
+    at both ends; the first end started at 10 rad/s."""
+    text = f"""
+components:
+  a: {{fmu: Inertia, parameters: {{J: 1.0}}, start: {{w: 10}}}}
+  s1: {{fmu: Spring, parameters: {{c: 1500, d: 10}}}}
+  b: {{fmu: Inertia, parameters: {{J: 0.07}}}}
+  s2: {{fmu: Spring, parameters: {{c: 10000, d: 2}}}}
+  c: {{fmu: Inertia, parameters: {{J: 1.0}}}}
+connections:
+  - a.flange_b -> s1.flange_a
+  - s1.flange_b -> b.flange_a
+  - b.flange_b -> s2.flange_a
+  - s2.flange_b -> c.flange_a
+stop: 2 s
+algorithm: {{method: gauss-seidel, step: {step} s, shadow_inertias: true}}
+output:
+  variables: [a.w, b.w, c.w, s1.potential_energy, s2.potential_energy, a.kinetic_energy, b.kinetic_energy,
+              c.kinetic_energy]
+"""
+    path = tmp_path / "chain.yaml"
+    path.write_text(text)
+    r = run(load_scenario(path, log=None)).result
+    A = np.array([[0, 0, 1, -1, 0], [0, 0, 0, 1, -1], [-1500.0, 0, -10.0, 10.0, 0],
+                  [1500 / 0.07, -10000 / 0.07, 10 / 0.07, -12 / 0.07, 2 / 0.07], [0, 10000.0, 0, 2.0, -2.0]])
+    exact = np.array([expm(A * t) @ np.array([0, 0, 10.0, 0, 0]) for t in r["time"]])
+    error = max(np.max(np.abs(r[f"{n}.w"] - exact[:, 2 + i])) for i, n in enumerate("abc"))
+    energy = sum(r[f"{n}.kinetic_energy"] for n in "abc") + r["s1.potential_energy"] + r["s2.potential_energy"]
+    return error, energy
+
+
+def test_a_light_inertia_between_two_stiff_springs_is_swept_stably_and_converges(tmp_path):
+    """Both springs shadow the light inertia: the one stepped second sees its free acceleration read
+    again with the first one's new torque (``cosim.algorithms.shadow_refreshes``: without that sweep
+    this chain blows up at 5 to 20 ms). Stable at 20 ms (the fastest mode, 390 rad/s, at omega h = 7.8):
+    the energy never rises above its start (the dampers only take energy out). Against the analytic
+    solution (the matrix exponential) the speed error is second order in the step: measured 0.18
+    rad/s at 2 ms, 0.045 at 1 ms (ratio 4.1)."""
+    _, energy = _chain(tmp_path, 0.02)
+    assert np.all(energy <= energy[0] * (1 + 1e-9))
+    e2, _ = _chain(tmp_path, 0.002)
+    e1, _ = _chain(tmp_path, 0.001)
+    assert e1 < 0.1
+    assert 3.0 < e2 / e1 < 5.0
