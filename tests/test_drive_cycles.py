@@ -81,16 +81,17 @@ def test_udds_first_120_s_fuel_and_energy_by_sink_are_plausible(udds120):
     assert cats["rolling"] > cats["drag"]
     delivered = sum(b.energy_downstream for b in udds120.bonds if b.name.startswith("diff."))
     assert 0.1 * delivered < cats["brakes"] < 0.6 * delivered
-    # the books close (measured 2e-5 of the turnover)
+    # the books close (measured 2.7e-5 of the turnover)
     assert abs(acc.relative_closure) < 3e-4
 
 
 @pytest.mark.slow
 def test_hwfet_lock_up_engages_by_the_schedule_and_the_books_still_close():
     """The gearbox's schedule locks the converter in 3rd above 60 km/h; through the lock-up clutch's
-    torsional damper (1500 N.m/rad, udds.yaml) the chain stays stable at 2 ms. With the converter's
-    stiff 5000 N.m/rad default the locked clutch falls into a 66 Hz stick-slip cycle at this step and
-    the books miss by 3e-2 of the turnover (measured on the first 300 s of UDDS)."""
+    torsional damper (1500 N.m/rad, udds.yaml) the chain stays stable with the drive line at 20 ms in
+    shadow-inertia coupling (the explicit coupling needed 2 ms; at 10 ms without the sweep of the
+    compliances the locked damper and the drive shaft fell into a growing oscillation at 48 s and the
+    books missed by 0.12 of the turnover)."""
     sc = cosim.load_scenario(ROOT / "scenarios" / "hwfet.yaml")
     sc.stop_time = 90.0
     run = cosim.run(sc, None)
@@ -100,8 +101,26 @@ def test_hwfet_lock_up_engages_by_the_schedule_and_the_books_still_close():
     v_kmh = r["car.speed"][locked] * 3.6
     assert v_kmh.min() > 52.0  # never locked below the 3rd-gear OFF speed
     assert set(r["gearbox.gear"][locked]) <= {3.0, 4.0}
-    # locked: no slip across the converter beyond the damper's twist rate (measured |1 - SR| < 1e-3)
+    # locked: no slip across the converter beyond the damper's twist rate (measured |1 - SR| < 3.2e-4)
     assert np.abs(1.0 - r["converter.speed_ratio"][locked]).max() < 5e-3
     assert not (r["gearbox.lockup"][r["time"] < 20.0] > 0.0).any()  # 2nd gear, below 60 km/h: open
-    # the books close as on the open converter (measured 7.7e-5)
+    # the books close as on the open converter (measured -2.0e-5)
     assert abs(run.energy.relative_closure) < 3e-4
+
+
+@pytest.mark.slow
+def test_udds_first_60_s_agrees_with_the_monolithic_reference():
+    """The shipped cycle configuration (10 ms base step, the drive line at 20 ms in shadow-inertia
+    coupling) against the monolithic reference (all states in one Radau solve, which evaluates the
+    driver continuously): the issue's 0.5 % of the peak on the speed, and the same 0.5 % on the fuel
+    (measured: 0.020 m/s = 0.19 % of the peak; fuel -0.024 %; the reference takes ~25 s)."""
+    from cosim.monolithic import compare, reference_for
+
+    path = ROOT / "scenarios" / "udds.yaml"
+    names = ["car.speed", "engine.fuel_mass_used"]
+    ref = reference_for(path, names, stop_time=60.0, output_interval=0.1)
+    c = compare(path, cosim.load_scenario(path).algorithm.step, ref, names, stop_time=60.0)
+    assert not c.error, c.error
+    assert c.max_error["car.speed"] < 0.005 * c.scale["car.speed"]
+    fuel_ref, fuel = ref.result["engine.fuel_mass_used"][-1], c.result["engine.fuel_mass_used"][-1]
+    assert fuel == pytest.approx(fuel_ref, rel=5e-3)
