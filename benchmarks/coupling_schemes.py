@@ -27,7 +27,7 @@ The model, reflected to the axle, with the component defaults (as ``scenarios/an
 Each "FMU" holds its inputs over the step and integrates exactly (matrix exponential); outputs are
 read after the step with the inputs held, as in ``cosim.algorithms.Stepper.advance``.
 
-A second table tries a coupling the master does not have yet, *shadow inertias* (``shadow_step_map``):
+A second table, *shadow inertias* (``shadow_step_map``; the master's ``shadow_inertias``, ``components/shadow.py``):
 each compliance FMU (the converter's lock-up damper C, the differential's drive shaft D) also
 integrates a copy of the inertia on each side of its spring (its inertia J and its "free"
 acceleration from every other torque on it, held over the step: two more variables per port, which
@@ -199,11 +199,12 @@ def step_map(p, h, groups, extrap=0, rk4=0, refresh=False):
     return M
 
 
-def shadow_step_map(p, h, shadow_c=True, shadow_d=True):
+def shadow_step_map(p, h, shadow_c=True, shadow_d=True, swept=False):
     """One macro step of the shadow-inertia coupling (module docstring) on z = [w1, q_c, w2, q_d, w3,
     q_h, w4, u, w5, T_c, T_d, T_h] (the states and the published torques). Without ``shadow_c`` /
     ``shadow_d`` that FMU couples as in Jacobi (inputs from the published values, the end value
-    published), the inertias then using its torque of the step before."""
+    published), the inertias then using its torque of the step before. ``swept``: D takes G's free
+    acceleration with C's new mean torque (the master's ``shadow_refreshes``), not the one before."""
     J1, J2, J3 = p["J1"], p["J2"], p["J3"]
     kc, dc, eg = p["k_c"], p["d_c"], p["e_g"]
     kd, dd, kh, dh, em = p["k_d"], p["d_d"], p["k_h"], p["d_h"], p["e_m"]
@@ -234,7 +235,8 @@ def shadow_step_map(p, h, shadow_c=True, shadow_d=True):
             qc_n = qc + h * (w1 - w2)
             tc_n = kc * qc_n + dc * (w1 - w2)
         if shadow_d:
-            zd = phi_d @ np.array([qd, w3, qh, w2, 0.0]) + gam_d @ np.array([eg * tc / J2, w4])
+            tc_seen = tc_n if (swept and shadow_c) else tc
+            zd = phi_d @ np.array([qd, w3, qh, w2, 0.0]) + gam_d @ np.array([eg * tc_seen / J2, w4])
             qd_n, w3_n, qh_n, td_n = zd[0], zd[1], zd[2], zd[4] / h
         else:
             xd = phi_d0 @ np.array([qd, w3, qh]) + gam_d0 @ np.array([w2, w4])
@@ -297,15 +299,16 @@ def main():
         cells = [cell(step_map(p, h, g, refresh=ref), h, l0) for h in (0.5e-3, 1e-3, 2e-3, 3e-3, 4e-3, 5e-3)]
         print(f"| {name} | " + " | ".join(cells) + " |")
     print()
-    print("Shadow inertias (not in the master yet), on the tip-in's 5000 N m/rad damper and on the drive")
-    print("cycles' 1500 N m/rad, 10 N m s/rad; steps to 16 ms; Jacobi for comparison:")
-    steps = (1e-3, 2e-3, 4e-3, 6e-3, 8e-3, 10e-3, 16e-3)
+    print("Shadow inertias (algorithm: shadow_inertias), on the tip-in's 5000 N m/rad damper and on the drive")
+    print("cycles' 1500 N m/rad, 10 N m s/rad; steps to 20 ms (the drive cycles'); Jacobi for comparison:")
+    steps = (1e-3, 2e-3, 4e-3, 6e-3, 8e-3, 10e-3, 16e-3, 20e-3)
     print("| scheme | " + " | ".join(f"{h * 1e3:g} ms" for h in steps) + " |")
     print("|---|" + "---|" * len(steps))
     cycles = dict(P, k_c=1500 * n_e**2, d_c=(10 + 5) * n_e**2)
     for label, p in (("tip-in", P), ("cycles", cycles)):
         l0, _ = shuffle_eig(monolithic(p))
-        for name, build in (("shadows in C and D", lambda h: shadow_step_map(p, h)),
+        for name, build in (("shadows in C and D, swept (the master's)", lambda h: shadow_step_map(p, h, swept=True)),
+                            ("shadows in C and D, Jacobi", lambda h: shadow_step_map(p, h)),
                             ("shadow in D only", lambda h: shadow_step_map(p, h, shadow_c=False)),
                             ("shadow in C only", lambda h: shadow_step_map(p, h, shadow_d=False)),
                             ("Jacobi, refresh C", lambda h: step_map(p, h, [ORDER], refresh=["C"]))):

@@ -105,14 +105,16 @@ class ShadowPorts:
         return out
 
 
-def inertia_port(rate, u: dict, tau_name: str, flow: str):
+def inertia_port(rate, u: dict, tau_name: str, flow: str, r0=None):
     """``(J, a)`` of an inertia's port from ``rate(u)``, the derivative of the port speed at the current
     state with inputs ``u``: the slope in the port torque by a forward difference (exact where the rate
     is piecewise linear in it: a mesh efficiency that depends on the direction of the torque), the free
-    acceleration the rate less the torque's share. ``(0, 0)`` (no shadow) if the slope has the wrong sign."""
+    acceleration the rate less the torque's share (``r0``: ``rate(u)`` if the caller has it). ``(0, 0)``
+    (no shadow) if the slope has the wrong sign."""
     tau = u[tau_name]
     sign = 1.0 if flow == "in" else -1.0
-    r0 = rate(u)
+    if r0 is None:
+        r0 = rate(u)
     d = 1e-3 * (1.0 + abs(tau))
     shifted = dict(u)
     shifted[tau_name] = tau + d

@@ -697,11 +697,11 @@ class AutomaticTransmission(Component):
 
     def g(self, t, x, u):
         w_in, w_out = x[0], x[1]
-        _, _, p_loss, t_c, slip = self._dynamics(t, x, u)
+        rate_in, rate_out, p_loss, t_c, slip = self._dynamics(t, x, u)
         ratio = self.R[self.gear - 1] if self.gear > 0 else 0.0
         speed_ratio = w_in / w_out if abs(w_out) > 1.0 else ratio
-        J_in, a_in = shadow.inertia_port(lambda v: self._dynamics(t, x, v)[0], u, "input.tau", "in")
-        J_out, a_out = shadow.inertia_port(lambda v: self._dynamics(t, x, v)[1], u, "output.tau", "out")
+        J_in, a_in = shadow.inertia_port(lambda v: self._dynamics(t, x, v)[0], u, "input.tau", "in", rate_in)
+        J_out, a_out = shadow.inertia_port(lambda v: self._dynamics(t, x, v)[1], u, "output.tau", "out", rate_out)
         return {
             "input.J": J_in, "input.a": a_in, "output.J": J_out, "output.a": a_out,
             "input.w": w_in, "output.w": w_out,

@@ -210,21 +210,25 @@ class ComponentSlave(Fmi2Slave):
     def get_real(self, vrs):
         """pythonfmu's ``get_real`` with the outputs computed once per call (not once per variable)."""
         names = self._real_output_vr
-        if not all(vr in names for vr in vrs):
+        try:
+            wanted = [names[vr] for vr in vrs]
+        except KeyError:                                  # not only Real outputs: pythonfmu's own path
             return super().get_real(vrs)
         outputs = self._current_outputs()
         if outputs is None:
             return [math.nan] * len(vrs)
-        return [float(outputs.get(names[vr], math.nan)) for vr in vrs]
+        return [float(outputs.get(name, math.nan)) for name in wanted]
 
     def set_real(self, vrs, values):
         """pythonfmu's ``set_real``, inputs written straight into the input dict."""
         names = self._input_vr
-        if not all(vr in names for vr in vrs):
+        try:
+            targets = [names[vr] for vr in vrs]
+        except KeyError:                                  # not only inputs: pythonfmu's own path
             return super().set_real(vrs, values)
         inputs = self._inputs
-        for vr, value in zip(vrs, values):
-            inputs[names[vr]] = value
+        for name, value in zip(targets, values):
+            inputs[name] = value
         self._outputs = None
 
     # ----------------------------------------------------------------- life cycle

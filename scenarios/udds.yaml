@@ -28,8 +28,10 @@ description: >
   coupling took 228 s (docs/performance.md). Each FMU's integrator_step is 20 ms: a bound;
   the engine, the converter and the gearbox sub-step by their own stiffness (the delay stages,
   the lock-up clutch's plastic flow and damper, a slipping shift clutch), the differential
-  and the car take one ROS2 step. The co-simulation's error against the monolithic
-  reference is in docs/reference.md. The driver's look-ahead
+  and the car take one ROS2 step. The price is the driveline's shuffle (~6 Hz in 2nd gear):
+  on its linear model 20 ms puts its frequency 28 % low (benchmarks/coupling_schemes.py), which
+  the cycles' speed trace, fuel and energy books do not see (against the reference: docs/
+  reference.md); driveability (tip_in_tip_out.yaml) runs at 1 ms. The driver's look-ahead
   input is not used: reading the cycle ahead (lead: 0.5 or 1 s) made the trace error
   worse with this feed-forward (docs/powertrain_scenarios.md). Run: ptcosim run
   scenarios/udds.yaml --plot
