@@ -141,6 +141,12 @@ in the differential) with the gearbox inertia (0.0665 kg m^2 in 4th gear: omega 
 energy (scenario 1 reaches 100 km/h 0.5 s early). From 2 ms on the co-simulation converges at
 first order (Gauss-Seidel, zero-order hold): errors halve with the step.
 
+The drive cycles (udds, hwfet) couple the drive line with shadow inertias (`algorithm:
+shadow_inertias`, `components/shadow.py`: the converter and the differential integrate copies of
+the engine's and the gearbox's inertias over each step) and step it, the car included, at twice
+the base step (the driver at the base step): stable from the 10 ms base step on (the drive line
+at 20 ms), with the speed within 0.24 % (UDDS) and 0.31 % (HWFET) of the peak there.
+
 """
 
 

@@ -15,17 +15,20 @@ the step). The compliance then integrates over ``[t, t + h]`` a *shadow* speed `
 = ``<port>.w``) with that law and its own port torque, instead of holding ``<port>.w``, so the
 spring-inertia mode is solved inside one FMU by its own integrator, and it publishes the step means
 of its port torque and port power (``<port>.tau``, ``<port>.P`` = ``integral(tau w_s) / h``). The
-inertia FMUs step after the compliances with those mean torques (``cosim.algorithms``: compliances
-first). On the linear model of the shuffle this is stable to 16 ms where the explicit coupling fails
-at 4-8 ms (``benchmarks/coupling_schemes.py``, second table).
+inertia FMUs step after the compliances with those mean torques (``cosim.algorithms``: the
+compliances first, one after another, an inertia between two of them read again with the first
+one's new torque). On the linear model of the shuffle this is stable to 20 ms where the explicit
+coupling fails at 4-8 ms, at the price of first-order errors in the shuffle: its frequency 5 % low at
+10 ms, 28 % at 20 ms (``benchmarks/coupling_schemes.py``, second table).
 
 The compliance's port torque is ``tau`` in the equations above: its ``in`` port (the converter's
 pump, the torque it takes from the engine) is connected to the inertia's ``out`` port, so the shadow
 follows ``a - tau / J``; its ``out`` port (the turbine) ``a + tau / J``.
 
 A port whose ``<port>.J`` input is 0 or not given (not connected: a third-party tool, the monolithic
-reference, a scenario without ``shadow_inertias``) has no shadow: the speed is the held input, the shadow
-states stay constant and the torque output is the instantaneous one, as without this module.
+reference, a scenario without ``shadow_inertias``) has no shadow: the speed is the held input and the
+torque output the instantaneous one, as without this module (the power output is still the step mean,
+at the held speed).
 
 States (appended to the component's own, declared by :func:`states`): the length of the current
 communication step (set by ``begin_step``, constant over the step; 0 before the first step), then per
@@ -66,7 +69,6 @@ class ShadowPorts:
                 jn = f"{p.name}.J" if p.shadow else None
                 self.ports.append((p.w, jn, f"{p.name}.a", sign, k, p.tau, f"{p.name}.P"))
                 k += 3
-        self.count = k - first
 
     def speeds(self, x, u) -> list:
         """The speed at each shadowed port: its shadow state while the port has a shadow, else the input."""

@@ -38,10 +38,15 @@ gearbox together, then the differential, then the car, is accurate and stable
 to 4 ms where Jacobi is stable to ~3 ms and under-damps the shuffle).
 
 **Shadow inertias** (``shadow_inertias``, ``components.shadow``): the compliances that take
-``<port>.J`` and ``<port>.a`` from an inertia step first, together, from the values at ``t``
-(integrating a shadow of each inertia over the step), then everything else in the order above with
-their step-mean torques; they are not refreshed at the step start (their torque outputs are the
-means over the step just taken).
+``<port>.J`` and ``<port>.a`` from an inertia step first, one after another in the scenario's
+order (integrating a shadow of each inertia over the step), then everything else in the order above
+with their step-mean torques. Before a compliance steps, an inertia it shadows that takes a torque
+from a compliance already stepped is read again at ``t`` with that torque (its ``<port>.a`` feeds
+through from the torques at its other ports: ``shadow_refreshes``); coupled to each other only
+through the values at ``t``, the converter and the differential, both stiff against the small
+gearbox inertia between them, grew an oscillation at 10 ms (HWFET, lock-up engaged in 3rd). They
+are not refreshed at the step start (their torque outputs are the means over the step just taken)
+and, under multi-rate, publish at once (the inertias step with them over the same interval).
 
 **Signals through feedthrough.** An output that depends directly on an
 input driven by a signal or changed by events (a TorqueSource's torque on
@@ -267,8 +272,8 @@ class Stepper:
         groups = step_groups(system, scenario.connections, alg.method)
         stepped = swept(groups, alg.jacobi_groups) if alg.loops == "sweep" else groups
         shadow = scenario.shadow_connections if alg.shadow_inertias else []
-        #: compliances of the shadow-inertia coupling: first, and never refreshed (their torque outputs
-        #: are the means over the step just taken)
+        #: compliances of the shadow-inertia coupling: first, swept, never refreshed at the step start
+        #: (their torque outputs are the means over the step just taken)
         self.shadowed = {c.target[0] for c in shadow}
         self.pre_refresh = {}
         if shadow:

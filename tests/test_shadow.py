@@ -74,7 +74,7 @@ def test_without_shadows_the_same_step_blows_up(tmp_path):
     assert energy[-1] > 100.0 * energy[0]
 
 
-def test_shadow_inertias_needs_gauss_seidel_and_a_port_that_offers_it(tmp_path):
+def test_shadow_inertias_needs_gauss_seidel_a_port_that_offers_it_and_one_rate(tmp_path):
     path = tmp_path / "bad.yaml"
     path.write_text("components:\n  a: {fmu: Inertia}\n  b: {fmu: Inertia}\n"
                     "stop: 1 s\nalgorithm: {method: gauss-seidel, step: 1 ms, shadow_inertias: true}\n")
@@ -87,6 +87,11 @@ def test_shadow_inertias_needs_gauss_seidel_and_a_port_that_offers_it(tmp_path):
     path.write_text("components:\n  a: {fmu: Inertia}\n  s: {fmu: Spring}\nconnections: [a.flange_b -> s.flange_a]\n"
                     "stop: 1 s\nalgorithm: {method: gauss-seidel, step: 1 ms, shadow_inertias: yes please}\n")
     with pytest.raises(ScenarioError, match="true or false"):
+        load_scenario(path, log=None)
+    path.write_text("components:\n  a: {fmu: Inertia}\n  s: {fmu: Spring, step_multiple: 2}\n"
+                    "connections: [a.flange_b -> s.flange_a]\n"
+                    "stop: 1 s\nalgorithm: {method: gauss-seidel, step: 1 ms, shadow_inertias: true}\n")
+    with pytest.raises(ScenarioError, match="must step together"):
         load_scenario(path, log=None)
 
 
