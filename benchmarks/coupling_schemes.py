@@ -7,7 +7,7 @@ co-simulated shuffle mode's frequency and decay rate against the exact linear mo
 communication step (0.5 to 5 ms) and per coupling scheme: Jacobi inside the drive line's
 algebraic loop (what the master's "gauss-seidel" does today), sequential sweeps in either order,
 two-colour orders, and the hybrid (engine + converter + gearbox Jacobi, then the differential, then
-the car), each with or without the master's refresh of the converter (``Stepper._refresh``: its
+the car), each with or without the master's refresh of the converter (``Stepper._reread``: its
 ``lockup`` signal feeds through to its torques, so its outputs are re-read at each step start).
 The finding (docs/notes/gs-analysis.md): a sweep plus that refresh gives the lock-up damper's two
 sides torques that differ by d h dw/dt, an extra inertia of -d h on one side, hence a first-order
@@ -149,7 +149,7 @@ def step_map(p, h, groups, extrap=0, rk4=0, refresh=False):
     values (the master's ``extrapolation: 1``): interpolation (y_n + y_{n+1})/2 for sources already
     stepped, (3 y_n - y_{n-1})/2 for the others.
     refresh: list of FMU names whose outputs are re-evaluated before the macro step with the inputs
-    from the published values at t (the master's ``_refresh`` for signal-fed feedthrough: the converter,
+    from the published values at t (the master's ``_reread`` for signal-fed feedthrough: the converter,
     whose lockup input feeds through); True: all, iterated to the fixed point.
     """
     fs = {f[0]: f for f in fmus(p)}

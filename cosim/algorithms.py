@@ -281,7 +281,7 @@ class Stepper:
             self.pre_refresh = {i: [system[n] for n in names] for i, names in
                                 shadow_refreshes(stepped, shadow, scenario.connections).items()}
         self.groups = [[system[n] for n in g] for g in stepped]
-        #: swept alone inside a loop: re-reading its outputs at the step start (``_refresh``) would give
+        #: swept alone inside a loop: re-reading its outputs at the step start (``_reread``) would give
         #: its consumers stepped before it and after it different values of one feedthrough output
         #: (docs/notes/gs-analysis.md: a damper's torque differing by d h dw/dt between its two sides)
         loop_members = {n for g in groups if len(g) > 1 for n in g}
@@ -317,17 +317,11 @@ class Stepper:
                     driven & inst.feedthrough.get(name, set()) for name in inst.observed + inst.observed_int):
                 self.refresh.append(inst)
 
-    def _refresh(self, t, h):
-        """Signal -> feedthrough -> output: re-read such outputs at ``t`` with the signals at ``t``,
-        so that consumers do not see them one step late (a torque command through a TorqueSource)."""
-        for inst in self.refresh:
-            self._exchange(inst, t, h, published=True)
-            inst.pub = inst.cur
-            inst.hist_v[-1] = inst.cur
-
-    def _refresh_shadows(self, gi, t, h):
-        """``shadow_refreshes``: the inertias' outputs at ``t`` again, with the torques just published."""
-        for inst in self.pre_refresh[gi]:
+    def _reread(self, instances, t, h):
+        """The outputs of ``instances`` at ``t`` again, from the inputs published now: for ``refresh``
+        (signal -> feedthrough -> output, so that consumers do not see a torque command through a
+        TorqueSource one step late) and ``pre_refresh`` (``shadow_refreshes``)."""
+        for inst in instances:
             self._exchange(inst, t, h, published=True)
             inst.pub = inst.cur
             inst.hist_v[-1] = inst.cur
@@ -395,13 +389,13 @@ class Stepper:
         """Advance every instance due at base step ``k`` from ``t``; base step ``h``."""
         t_end = t + h
         if self.refresh:
-            self._refresh(t, h)
+            self._reread(self.refresh, t, h)
         if self.single_rate:
             fill = self._fill
             keep = self.keep
             for gi, group in enumerate(self.groups):
                 if gi in self.pre_refresh:
-                    self._refresh_shadows(gi, t, h)
+                    self._reread(self.pre_refresh[gi], t, h)
                 for inst in group:
                     fill(inst, t, h)
                     inst.push(t)
@@ -429,7 +423,7 @@ class Stepper:
                 elif k % m == 0:
                     due.append((inst, min(m * h, self.stop_time - t)))
             if due and gi in self.pre_refresh:
-                self._refresh_shadows(gi, t, h)
+                self._reread(self.pre_refresh[gi], t, h)
             for inst, H in due:
                 self._fill(inst, t, H)
                 inst.push(t)
