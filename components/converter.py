@@ -231,7 +231,7 @@ class _ConverterBase(Component):
         k, d = self.lockup_stiffness, self.lockup_damping
         if (cap <= 0.0 and th != 0.0) or (cap > 0.0 and abs(k * th + d * slip) > 0.8 * cap):
             return self.PLASTIC_TIME
-        M = sum(1.0 / u[jn] for _, jn, _, _, _, _, _ in self._shadow.ports if u.get(jn, 0.0) > 0.0)
+        M = self._shadow.inverse_inertia(u)
         if M == 0.0:
             return math.inf
         if cap > 0.0:

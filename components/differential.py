@@ -358,7 +358,9 @@ class BevelDifferential(Component):
         """``(f, StiffJacobian)`` for the adapter's ROS2 (``fmu_adapter.integrators``): the exact
         Jacobian (``_jacobian``) on the shaft twists and the side-gear speeds (states 0-4: the shafts
         against the small drive-pinion and side-gear inertias, the overdamped differential mode) as one
-        dense block, with the spider angle's and the loss energy's rows as tails. No non-smooth law
+        dense block, with the spider angle's and the loss energy's rows as tails (and with
+        ``components.shadow``: the input's shadow speed a sixth stiff state, the ports' step integrals of
+        torque and power more tails). No non-smooth law
         switches inside a step (the friction laws are smooth; the limited-slip clutch changes mode in
         ``discrete_update``): pattern 0. ``jacobian=False``: ``(f, 0)``."""
         s = self._solve(x, u)
@@ -432,16 +434,29 @@ class BevelDifferential(Component):
         rows = ((0.0, -h, -h, 0.0, 0.0), _on_sides(aL), _on_sides(aR),
                 (0.0, 1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0, 0.0))
         loss = _on_sides(loss)
+        # the input port's step integrals of M_DRE and M_DRE w_in (components.shadow): tails
+        k_in = self._shadow.state(0)
+        w_in, m_in = s["w_t"], s["m_in"]
+        grad_m = self._grad_m_in()                                      # d M_DRE / d(stiff states)
+        grad_p = tuple(w_in * g for g in grad_m)                        # d (M_DRE w_in) / d(stiff states)
+        stiff, dense = _STIFF_STATES, rows
         J_in = u.get("input.J", 0.0)
-        shafts = self._half_shaft_tails(s)
-        if J_in <= 0.0:
-            k_in = self._shadow.ports[0][4]
-            w_in, grad_m = s["w_t"], self._grad_m_in()
-            tails = ((5, self._spider_row), (6, tuple(zip(_STIFF_STATES, loss))),
-                     (k_in + 1, tuple(zip(_STIFF_STATES, grad_m))),
-                     (k_in + 2, tuple(zip(_STIFF_STATES, tuple(w_in * g for g in grad_m))))) + shafts
-            return StiffJacobian((), None, 0.0, tails, 0, (_STIFF_STATES, rows))
-        return self._shadow_jacobian(s, J_in, rows, loss, shafts)
+        if J_in > 0.0:
+            # the input's shadow speed w_s as a sixth stiff state: it enters only through M_DRE (as
+            # d_drive w_s, where the drive-shaft twist enters as k_drive phi_drive: its column is the
+            # twist's scaled by d_drive / k_drive), the twist's rate (1) and the shaft damping loss; its
+            # own rate is a - M_DRE / J
+            kd, dd = self.k_drive, self.d_drive
+            c = dd / kd
+            grad_m += (dd,)
+            grad_p += (w_in * dd + m_in,)
+            dense = (rows[0] + (1.0,), rows[1] + (c * rows[1][0],), rows[2] + (c * rows[2][0],),
+                     rows[3] + (0.0,), rows[4] + (0.0,), tuple(-g / J_in for g in grad_m))
+            loss += (c * loss[0] + 2.0 * dd * s["dth_p"],)
+            stiff += (k_in,)
+        tails = ((5, self._spider_row), (6, tuple(zip(stiff, loss))),
+                 (k_in + 1, tuple(zip(stiff, grad_m))), (k_in + 2, tuple(zip(stiff, grad_p))))
+        return StiffJacobian((), None, 0.0, tails + self._half_shaft_tails(s), 0, (stiff, dense))
 
     def _grad_m_in(self):
         """d M_DRE / d(phi_drive, w_L, w_R, phi_left, phi_right)."""
@@ -451,32 +466,13 @@ class BevelDifferential(Component):
     def _half_shaft_tails(self, s):
         """Rows of the step integrals of the half-shaft torques and powers (``mean_power`` ports, at the
         held wheel speeds): ``M_L = k_left phi_left + d_left (w_L - w_wheel)``, likewise right."""
-        (_, _, _, _, k_l, _, _), (_, _, _, _, k_r, _, _) = self._shadow.ports[1:]
         out = ()
-        for k, w_state, phi_state, kk, dd, w_wheel in ((k_l, 1, 3, self.k_left, self.d_left, s["wL"] - s["dthL"]),
-                                                     (k_r, 2, 4, self.k_right, self.d_right, s["wR"] - s["dthR"])):
+        for k, w_state, phi_state, kk, dd, w_wheel in (
+                (self._shadow.state(1), 1, 3, self.k_left, self.d_left, s["wL"] - s["dthL"]),
+                (self._shadow.state(2), 2, 4, self.k_right, self.d_right, s["wR"] - s["dthR"])):
             out += ((k + 1, ((w_state, dd), (phi_state, kk))),
                     (k + 2, ((w_state, w_wheel * dd), (phi_state, w_wheel * kk))))
         return out
-
-    def _shadow_jacobian(self, s, J_in, rows, loss, shafts):
-        """The Jacobian with the input's shadow speed ``w_s`` (``components.shadow``) as a sixth stiff
-        state: ``w_s`` enters only through ``M_DRE`` (as ``d_drive w_s``, where the drive-shaft twist
-        enters as ``k_drive phi_drive``: its column is the twist's scaled by ``d_drive / k_drive``), the
-        twist's rate (1) and the shaft damping loss; its own rate is ``a - M_DRE / J``."""
-        kd, dd = self.k_drive, self.d_drive
-        ws, m_in = s["w_t"], s["m_in"]
-        c = dd / kd
-        grad_m = self._grad_m_in() + (dd,)                                  # d M_DRE / d(stiff states)
-        dense = (rows[0] + (1.0,), rows[1] + (c * rows[1][0],), rows[2] + (c * rows[2][0],),
-                 rows[3] + (0.0,), rows[4] + (0.0,), tuple(-g / J_in for g in grad_m))
-        stiff = _STIFF_STATES + (self._shadow.ports[0][4],)
-        k_ws = stiff[-1]
-        tails = ((5, self._spider_row),
-                 (6, tuple(zip(stiff, loss + (c * loss[0] + 2.0 * dd * s["dth_p"],)))),
-                 (k_ws + 1, tuple(zip(stiff, grad_m))),
-                 (k_ws + 2, tuple(zip(stiff, tuple(ws * g for g in grad_m[:-1]) + (ws * dd + m_in,))))) + shafts
-        return StiffJacobian((), None, 0.0, tails, 0, (stiff, dense))
 
     def discrete_update(self, t, x, u):
         for name in _ALL:
@@ -529,7 +525,6 @@ class BevelDifferential(Component):
         g1 = s["p_D"] + s["p_H"]
         g2 = s["p_P"] + s["p_S"] + s["p_lsd"]
         return self._shadow.outputs(x, u, (s["m_in"], s["m_L"], s["m_R"]), {
-            "left.tau": s["m_L"], "right.tau": s["m_R"],
             "side_gear_torque_left": s["m_L"], "side_gear_torque_right": s["m_R"], "drive_torque": s["m_in"],
             "w_side_left": s["wL"], "w_side_right": s["wR"], "w_housing": s["wH"],
             "w_drive_pinion": s["wD"], "w_spider": s["wB"], "spider_angle": x[5],

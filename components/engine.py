@@ -532,12 +532,7 @@ class MapEngine(Component):
 
     #: Largest RK4 sub-step (issue 7): the stiffest eigenvalue along a WOT launch is ~400 1/s (manifold
     #: near WOT and the delay stages, 4 w/5.48 up to ~500 1/s at the rev limit): lambda h <= 1 at 2 ms.
-    #: A longer ``integrator_step`` is bounded by ``substep_limit``.
     MAX_SUBSTEP = 2e-3
-    #: The stiffest eigenvalue over the delay stages' rate ``N_DELAY w / delay_angle``: at most 1.55
-    #: (80 rad/s; 1.18 at 400-600 rad/s, the manifold's share shrinking), from the numerical Jacobian
-    #: at 80-600 rad/s and throttle 0-90 deg (the load held).
-    STIFFNESS_OVER_DELAY_RATE = 1.6
     DEFAULT_EXPERIMENT = {"start_time": 0.0, "stop_time": 2.0, "step_size": 1e-3}
 
     PORTS = (RotationalPort("crankshaft", "out", "w", "engine output shaft", shadow=True),)

@@ -70,6 +70,14 @@ class ShadowPorts:
                 self.ports.append((p.w, jn, f"{p.name}.a", sign, k, p.tau, f"{p.name}.P"))
                 k += 3
 
+    def state(self, i: int) -> int:
+        """Index of port ``i``'s shadow speed; its torque and power integrals follow it."""
+        return self.ports[i][4]
+
+    def inverse_inertia(self, u) -> float:
+        """Sum of ``1 / J`` over the ports that have a shadow (0: none)."""
+        return sum(1.0 / u[jn] for _, jn, _, _, _, _, _ in self.ports if u.get(jn, 0.0) > 0.0)
+
     def speeds(self, x, u) -> list:
         """The speed at each shadowed port: its shadow state while the port has a shadow, else the input."""
         return [x[k] if u.get(jn, 0.0) > 0.0 else u[wn] for wn, jn, _, _, k, _, _ in self.ports]

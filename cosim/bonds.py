@@ -39,13 +39,13 @@ class BondResult:
         return self.residual / scale if scale > 0 else 0.0
 
 
-def _side(system, instance: str, port: str, shadowed: bool):
+def _side(system, instance: str, port: str, mean_power: bool):
     """``(inst, kind, i, j)`` for one side of a bond: kind 0 = held input ``tau`` (index i) times the
     trapezoid of the output ``w`` (j), 1 = the trapezoid of the output ``tau`` (i) times the held input
-    ``w`` (j), 2 = the step-mean power output ``<port>.P`` (i) of a compliance with a shadow of the
-    other side's inertia (``components.shadow``: its torque and speed vary over the step)."""
+    ``w`` (j), 2 = the step-mean power output ``<port>.P`` (i) of a compliance coupled with shadow
+    inertias (``components.shadow``: with a shadow its torque and speed vary over the step)."""
     inst = system[instance]
-    if shadowed:
+    if mean_power:
         return inst, 2, inst.observe(f"{port}.P"), 0
     if inst.var(f"{port}.tau").causality == "input":
         return inst, 0, inst.drive(f"{port}.tau"), inst.observe(f"{port}.w")
@@ -61,13 +61,13 @@ def _power(inst, kind, i, j):
 
 
 class BondMeter:
-    """``shadowed``: the (instance, port) sides read by their step-mean power ``<port>.P`` (a compliance
+    """``mean_power``: the (instance, port) sides read by their step-mean power ``<port>.P`` (a compliance
     coupled with shadow inertias, ``components.shadow``)."""
 
-    def __init__(self, system, bonds: list, shadowed=frozenset()):
+    def __init__(self, system, bonds: list, mean_power=frozenset()):
         self.results = [BondResult(b.name) for b in bonds]
-        self._sides = [(_side(system, *b.upstream, tuple(b.upstream) in shadowed),
-                        _side(system, *b.downstream, tuple(b.downstream) in shadowed)) for b in bonds]
+        self._sides = [(_side(system, *b.upstream, tuple(b.upstream) in mean_power),
+                        _side(system, *b.downstream, tuple(b.downstream) in mean_power)) for b in bonds]
 
     def update(self, h: float):
         """Accumulate one base step of length ``h`` (after it was accepted). A multi-rate side counts once

@@ -951,13 +951,14 @@ class _Builder:
             value, loc = a["shadow_inertias"], a.vloc("shadow_inertias")
             if not isinstance(value, bool):
                 raise ScenarioError(f"shadow_inertias: true or false, not {value!r}", loc)
-            if value and alg.method != "gauss-seidel":
-                raise ScenarioError("shadow_inertias: only with method: gauss-seidel (the compliances step "
-                                    "before the inertias)", loc)
-            if value and not self.s.shadow_connections:
-                raise ScenarioError("shadow_inertias: no port connection offers it (an inertia port with "
-                                    "<port>.J and <port>.a outputs to a compliance port with those inputs)", loc)
             if value:
+                if alg.method != "gauss-seidel":
+                    raise ScenarioError("shadow_inertias: only with method: gauss-seidel (the compliances step "
+                                        "before the inertias)", loc)
+                if not self.s.shadow_connections:
+                    raise ScenarioError("shadow_inertias: no port connection offers it (an inertia port with "
+                                        "<port>.J and <port>.a outputs to a compliance port with those inputs)",
+                                        loc)
                 for c in self.s.shadow_connections:
                     (a_name, _), (b_name, _) = c.source, c.target
                     ma, mb = self.s.components[a_name].step_multiple, self.s.components[b_name].step_multiple
