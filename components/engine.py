@@ -317,14 +317,10 @@ class MeanValueEngine(Component):
     def _valve(command):
         return 0.0 if command < 0.0 else (1.0 if command > 1.0 else command)
 
-    def idle_valve(self, x, u):
-        return self._valve(self._idle_command(x, u))
-
-    def _flows(self, x, u, valve=None):
+    def _flows(self, x, u, valve):
+        """Air flows at the idle valve opening ``valve``: (m_dot_ai, m_dot_ao, m_air, eta, valve)."""
         P_m, w = x[0], x[1]
         pri = pressure_ratio_influence(P_m / self.P_atm)
-        if valve is None:
-            valve = self.idle_valve(x, u)
         m_dot_ai = (self.MAX * throttle_characteristic(u["throttle"]) + self.idle_air_max * valve) * pri
         m_air = self._k_m * P_m
         eta = self.eta_vol(w, m_air)
@@ -410,11 +406,11 @@ class MeanValueEngine(Component):
         if w < -self.w_reverse_limit:
             raise ValueError(f"engine driven backwards: w_e = {w:.4g} rad/s < -{self.w_reverse_limit:g} rad/s "
                              f"(crankshaft.tau = {u['crankshaft.tau']:.4g} N.m)")
-        m_dot_ai, m_dot_ao, m_air, eta, valve = self._flows(x, u)
         T_i = self.indicated_torque(x)
         T_f = self.friction_torque(w)
         T_p = self.pumping_torque(w, P_m)
         T_b = T_i - T_f - T_p
+        m_dot_ai, m_dot_ao, m_air, eta, valve = self._flows(x, u, self._valve(self._idle_command(x, u, T_b)))
         return {
             "crankshaft.w": w, "crankshaft.J": self.J_e, "crankshaft.a": T_b / self.J_e,
             "manifold_pressure": P_m,
