@@ -14,8 +14,6 @@ the reference, as fast as possible.
 from __future__ import annotations
 
 import argparse
-import os
-import statistics
 import sys
 from pathlib import Path
 
@@ -23,6 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+from coupling_choice import load_average, print_table, run_candidates  # noqa: E402  (this folder)
 from cosim.monolithic import compare, key_outputs, reference_for  # noqa: E402
 
 SCENARIO = ROOT / "scenarios" / "wot_launch.yaml"
@@ -31,6 +30,8 @@ CANDIDATES = [
     ("GS 2 ms, order 0", "2 ms", {}),
     ("GS 2 ms, order 1", "2 ms", {"algorithm.extrapolation": 1}),
     ("GS 4 ms, order 1, sweep", "4 ms", {"algorithm.extrapolation": 1, "algorithm.loops": "sweep"}),
+    ("GS 4 ms, order 1, sweep, engine ROS2", "4 ms",
+     {"algorithm.extrapolation": 1, "algorithm.loops": "sweep", "engine.integrator": 1}),
     ("GS 5 ms, shadow inertias", "5 ms", {"algorithm.shadow_inertias": True}),
     ("GS 5 ms, shadow inertias, order 1", "5 ms", {"algorithm.shadow_inertias": True, "algorithm.extrapolation": 1}),
     ("GS 10 ms, shadow inertias", "10 ms", {"algorithm.shadow_inertias": True}),
@@ -47,33 +48,25 @@ def main():
     from cosim import load_scenario
 
     names = key_outputs(load_scenario(SCENARIO, log=lambda _: None)) + [FUEL]
-    print(f"load average {os.getloadavg()[0]:.2f}; reference ...", flush=True)
+    print(f"{load_average()}; reference ...", flush=True)
     ref = reference_for(SCENARIO, names)
     t_ref = dict(ref.stop_events)[CONDITION]
     fuel_ref = float(ref.result[FUEL][-1])
-    walls = {name: [] for name, _, _ in CANDIDATES}
-    rows = {}
-    for _ in range(args.repeat):
-        for name, step, overrides in CANDIDATES:
-            ov = dict(overrides, **{"algorithm.step": step})
-            c = compare(SCENARIO, float(step.split()[0]) * 1e-3, ref, names, overrides=ov)
-            if c.error:
-                rows[name] = f"failed: {c.error}"
-                continue
-            walls[name].append(c.wall_time)
-            cross = 100 * c.stop_time_error[CONDITION] / t_ref
-            speed = 100 * c.max_error[SPEED] / c.scale[SPEED]
-            fuel = 100 * (float(c.result[FUEL][-1]) - fuel_ref) / fuel_ref
-            rows[name] = f"0-100 {cross:+8.4f} %  speed max {speed:6.3f} %  fuel {fuel:+7.3f} %"
-            print(f"  {name:28s} {rows[name]}  wall {c.wall_time:6.2f} s", flush=True)
-    base = min(walls[CANDIDATES[0][0]])
-    print(f"reference: 0-100 at {t_ref:.6f} s, fuel {fuel_ref * 1e3:.4f} g; load average {os.getloadavg()[0]:.2f}")
-    for name, _, _ in CANDIDATES:
-        w = walls[name]
-        timing = (f"wall min {min(w):6.2f} s median {statistics.median(w):6.2f} s, shipped / this "
-                  f"{base / min(w):5.2f}") if w else ""
-        print(f"{name:28s} {rows[name]}  {timing}")
 
+    def describe(c):
+        cross = 100 * c.stop_time_error[CONDITION] / t_ref
+        speed = 100 * c.max_error[SPEED] / c.scale[SPEED]
+        fuel = 100 * (float(c.result[FUEL][-1]) - fuel_ref) / fuel_ref
+        return f"0-100 {cross:+8.4f} %  speed max {speed:6.3f} %  fuel {fuel:+7.3f} %"
+
+    def candidate(step, overrides):
+        ov = dict(overrides, **{"algorithm.step": step})
+        return lambda: compare(SCENARIO, float(step.split()[0]) * 1e-3, ref, names, overrides=ov)
+
+    candidates = [(name, candidate(step, overrides)) for name, step, overrides in CANDIDATES]
+    rows, walls = run_candidates(candidates, describe, args.repeat)
+    print(f"reference: 0-100 at {t_ref:.6f} s, fuel {fuel_ref * 1e3:.4f} g; {load_average()}")
+    print_table(candidates, rows, walls)
 
 if __name__ == "__main__":
     main()

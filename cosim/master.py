@@ -221,13 +221,15 @@ class _Run:
     def loop(self, interrupt):
         """Step until the stop time, a stop condition or an interruption (``t``: the time reached,
         ``n``: the steps taken, also when a step fails)."""
-        steps, manager, stops, observers = self.steps, self.manager, self.stops, self.observers
+        steps, manager, stops, observers, results = self.steps, self.manager, self.stops, self.observers, self.results
         just_stepped = self.algorithm.just_stepped
+        ends_at_limit = steps.ends_at_limit
         while steps.running(self.t):
             if interrupt is not None and interrupt.signal is not None:
                 break
             manager.apply_events(self.t)
-            self.t, dt = steps.advance(self.t, min(manager.next_time(), self.results.next_sample()))
+            limit = min(manager.next_time(), results.next_sample()) if ends_at_limit else math.inf
+            self.t, dt = steps.advance(self.t, limit)
             manager.commit(just_stepped)
             self.n += 1
             for observer in observers:
