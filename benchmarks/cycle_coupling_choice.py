@@ -1,11 +1,11 @@
-"""A drive cycle (the WLTC by default) under other steps and integrators, against its monolithic reference.
+"""A drive cycle (the WLTC by default) under other communication steps, against its monolithic reference.
 
     python benchmarks/cycle_coupling_choice.py [--cycle wltc|udds] [--stop 1800] [--repeat 1]
 
 The reference (``cosim.monolithic``, Radau, rtol 1e-8: about 15 minutes for the full WLTC) is solved
-once; each candidate is the shipped scenario (``scenarios/<cycle>.yaml``) with its drive line's
-``step_multiple`` and ``integrator_step``, the base step and the engine's integrator changed (a
-scenario file extending the shipped one, written to a temporary folder), run through the FMUs and
+once; each candidate is the shipped scenario (``scenarios/<cycle>.yaml``) with its base step and its
+drive line's ``step_multiple`` and ``integrator_step`` changed (a scenario file extending the shipped
+one, written to a temporary folder), run through the FMUs and
 compared on the reference's output times (``cosim.monolithic.compare``): the fuel at the end and the
 largest and RMS speed error (relative to the peak speed). Wall times as in
 ``launch_coupling_choice.py``: the candidates alternate with ``--repeat``; the ratio is the shipped
@@ -33,22 +33,19 @@ from cosim.monolithic import compare, key_outputs, reference_for  # noqa: E402
 DRIVE_LINE = ("engine", "converter", "gearbox", "diff", "car")
 FUEL = "engine.fuel_mass_used"
 SPEED = "car.speed"
-#: name, base step [ms], drive-line step multiple, the engine's integrator (0 RK4, 1 ROS2)
+#: name, base step [ms], the drive line's step multiple
 CANDIDATES = [
-    ("base 10 ms, drive line 20 ms (shipped)", 10, 2, 0),
-    ("base 10 ms, drive line 20 ms, engine ROS2", 10, 2, 1),
-    ("base 20 ms, drive line 20 ms", 20, 1, 0),
-    ("base 20 ms, drive line 20 ms, engine ROS2", 20, 1, 1),
-    ("base 10 ms, drive line 40 ms", 10, 4, 0),
-    ("base 20 ms, drive line 40 ms, engine ROS2", 20, 2, 1),
+    ("base 10 ms, drive line 20 ms (shipped)", 10, 2),
+    ("base 20 ms, drive line 20 ms", 20, 1),
+    ("base 10 ms, drive line 40 ms", 10, 4),
+    ("base 20 ms, drive line 40 ms", 20, 2),
 ]
 
 
-def variant(shipped: Path, folder: Path, name: str, base_ms: int, multiple: int, integrator: int) -> Path:
-    """A scenario file extending ``shipped`` with the candidate's steps and the engine's integrator."""
+def variant(shipped: Path, folder: Path, name: str, base_ms: int, multiple: int) -> Path:
+    """A scenario file extending ``shipped`` with the candidate's base step and drive-line step."""
     line_step = f"{base_ms * multiple} ms"
     components = {n: {"step_multiple": multiple, "parameters": {"integrator_step": line_step}} for n in DRIVE_LINE}
-    components["engine"]["parameters"]["integrator"] = integrator
     doc = {"extends": str(shipped), "components": components, "algorithm": {"step": f"{base_ms} ms"}}
     path = folder / f"{name.replace(' ', '_').replace(',', '').replace('(', '').replace(')', '')}.yaml"
     path.write_text(yaml.safe_dump(doc, sort_keys=False))
@@ -81,8 +78,8 @@ def main():
 
     with tempfile.TemporaryDirectory() as tmp:
         candidates = []
-        for name, base_ms, multiple, integrator in CANDIDATES:
-            path = variant(shipped, Path(tmp), name, base_ms, multiple, integrator)
+        for name, base_ms, multiple in CANDIDATES:
+            path = variant(shipped, Path(tmp), name, base_ms, multiple)
             candidates.append((name, lambda p=path, h=base_ms * 1e-3: compare(p, h, ref, names, stop_time=args.stop)))
         rows, walls = run_candidates(candidates, describe, args.repeat)
     print(f"reference: fuel {fuel_ref * 1e3:.2f} g over {t_ref[-1]:g} s; {load_average()}")

@@ -30,8 +30,6 @@ CANDIDATES = [
     ("GS 2 ms, order 0", "2 ms", {}),
     ("GS 2 ms, order 1", "2 ms", {"algorithm.extrapolation": 1}),
     ("GS 4 ms, order 1, sweep", "4 ms", {"algorithm.extrapolation": 1, "algorithm.loops": "sweep"}),
-    ("GS 4 ms, order 1, sweep, engine ROS2", "4 ms",
-     {"algorithm.extrapolation": 1, "algorithm.loops": "sweep", "engine.integrator": 1}),
     ("GS 5 ms, shadow inertias", "5 ms", {"algorithm.shadow_inertias": True}),
     ("GS 5 ms, shadow inertias, order 1", "5 ms", {"algorithm.shadow_inertias": True, "algorithm.extrapolation": 1}),
     ("GS 10 ms, shadow inertias", "10 ms", {"algorithm.shadow_inertias": True}),

@@ -87,7 +87,7 @@ import math
 
 from . import maps, shadow
 from . import quantities as q
-from .declare import Component, Input, Output, Parameter, ParameterError, RotationalPort, State
+from .declare import Component, Input, Output, Parameter, ParameterError, RotationalPort, State, state_indices
 from .jacobian import fastest_eigenvalue
 
 RPM = math.pi / 30.0
@@ -187,7 +187,7 @@ class _ConverterBase(Component):
 
     def _dtheta(self, x, cap, slip):
         """Rate of the elastic slip angle: the slip, less the plastic flow beyond the capacity."""
-        th = x[0]
+        th = x[_THETA]
         if cap <= 0.0:
             return -th / self.PLASTIC_TIME
         excess = self.lockup_stiffness * abs(th) - cap
@@ -196,7 +196,7 @@ class _ConverterBase(Component):
         return slip - math.copysign(excess, th) / (self.lockup_stiffness * self.PLASTIC_TIME)
 
     def _power_loss(self, x, wp, wt, tp, tt, tc, dtheta):
-        return (tp * wp - tt * wt) + tc * (wp - wt) - self.lockup_stiffness * x[0] * dtheta
+        return (tp * wp - tt * wt) + tc * (wp - wt) - self.lockup_stiffness * x[_THETA] * dtheta
 
     def _fluid_held(self, wp, wt):
         """``fluid`` memoised on the last speeds: without shadows the inputs are held over a communication
@@ -213,10 +213,10 @@ class _ConverterBase(Component):
         """With the clutch open, a slip angle whose spring torque has relaxed below ``SNAP_TORQUE`` is
         set to 0 and its energy ``k theta^2 / 2`` booked as loss (what the plastic flow would dissipate
         in the end): the relaxation, rate 1 / PLASTIC_TIME, then no longer bounds the sub-step."""
-        th = x[0]
+        th = x[_THETA]
         if th != 0.0 and self._capacity(u) <= 0.0 and self.lockup_stiffness * abs(th) < self.SNAP_TORQUE:
             x = list(x)
-            x[0], x[1] = 0.0, x[1] + 0.5 * self.lockup_stiffness * th * th
+            x[_THETA], x[_E_LOSS] = 0.0, x[_E_LOSS] + 0.5 * self.lockup_stiffness * th * th
         return x
 
     def substep_limit(self, t, x, u):
@@ -227,7 +227,7 @@ class _ConverterBase(Component):
         open fluid path's slip (rate ``M |T_p| / |slip|``, the coupling torque being about linear in the
         slip); no limit without shadows (the speeds are held: only the plastic flow is stiff)."""
         wp, wt = self._shadow.speeds(x, u)
-        cap, th, slip = self._capacity(u), x[0], wp - wt
+        cap, th, slip = self._capacity(u), x[_THETA], wp - wt
         k, d = self.lockup_stiffness, self.lockup_damping
         if (cap <= 0.0 and th != 0.0) or (cap > 0.0 and abs(k * th + d * slip) > 0.8 * cap):
             return self.PLASTIC_TIME
@@ -253,7 +253,7 @@ class _ConverterBase(Component):
         """(torque, state) of the lock-up clutch at capacity ``cap`` and slip ``w_p - w_t``."""
         if cap <= 0.0:
             return 0.0, 0
-        tc = self.lockup_stiffness * x[0] + self.lockup_damping * slip
+        tc = self.lockup_stiffness * x[_THETA] + self.lockup_damping * slip
         if tc >= cap:
             return cap, 1
         if tc <= -cap:
@@ -280,8 +280,8 @@ class _ConverterBase(Component):
             "power_loss": self._power_loss(x, wp, wt, tp, tt, tc, dtheta),
             "coupling_mode": float(mode),
             "lockup_state": float(state),
-            "energy_loss": x[1],
-            "potential_energy": 0.5 * self.lockup_stiffness * x[0] * x[0],
+            "energy_loss": x[_E_LOSS],
+            "potential_energy": 0.5 * self.lockup_stiffness * x[_THETA] * x[_THETA],
         })
 
 
@@ -475,3 +475,7 @@ class TorqueConverterCK(_ConverterBase):
         sr = wt / wp
         tp = self._cf(sr) * wp * wp
         return tp, self._tr(sr) * tp, (1 if sr >= self._coupling_sr else 0)
+
+
+#: state indices, from the order of the converters' ``STATES`` (never typed by hand)
+_THETA, _E_LOSS = state_indices(_ConverterBase.STATES, "lockup_slip_angle", "E_loss")

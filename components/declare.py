@@ -98,6 +98,13 @@ class State:
     limit: float = 1e12
 
 
+def state_indices(states, *names) -> tuple:
+    """The positions of the states ``names`` in ``states`` (a component's ``STATES``): state vectors are
+    indexed by these, never by hand-typed numbers."""
+    order = [s.name for s in states]
+    return tuple(order.index(n) for n in names)
+
+
 @dataclass(frozen=True)
 class RotationalPort:
     """A rotational flange ``<name>.tau`` / ``<name>.w``.

@@ -90,7 +90,7 @@ from typing import NamedTuple
 
 from . import quantities as q
 from . import shadow
-from .declare import Component, Output, Parameter, ParameterError, RotationalPort, State
+from .declare import Component, Output, Parameter, ParameterError, RotationalPort, State, state_indices
 from .friction import coulomb_viscous, stable_v_reg
 from .jacobian import StiffJacobian, fastest_eigenvalue
 
@@ -576,6 +576,5 @@ class BevelDifferential(Component):
 
 
 #: state indices, from the order of ``BevelDifferential.STATES`` (never typed by hand)
-_STATE_INDEX = {state.name: i for i, state in enumerate(BevelDifferential.STATES)}
-PHI_DRIVE, W_L, W_R, PHI_LEFT, PHI_RIGHT, PHI_SPIDER, E_LOSS = (
-    _STATE_INDEX[n] for n in ("phi_drive", "w_L", "w_R", "phi_left", "phi_right", "phi_spider", "E_loss"))
+PHI_DRIVE, W_L, W_R, PHI_LEFT, PHI_RIGHT, PHI_SPIDER, E_LOSS = state_indices(
+    BevelDifferential.STATES, "phi_drive", "w_L", "w_R", "phi_left", "phi_right", "phi_spider", "E_loss")

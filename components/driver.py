@@ -41,7 +41,7 @@ angle (0..90 deg, linear pedal map) for the engine's ``throttle`` input.
 from __future__ import annotations
 
 from . import quantities as q
-from .declare import Component, Input, Output, Parameter, ParameterError, State
+from .declare import Component, Input, Output, Parameter, ParameterError, State, state_indices
 
 
 #: Fraction of the pedal's force range over which the conditional integration fades out.
@@ -116,14 +116,14 @@ class Driver(Component):
         if self.use_look_ahead:
             a_target = (u["target_speed_ahead"] - target) / self.t_preview
         else:
-            a_target = (target - x[1]) / self.t_filter
+            a_target = (target - x[_TARGET_FILTERED]) / self.t_filter
         error = target - v
         road = self.road_load_A + self.road_load_B * v + self.road_load_C * v * abs(v)
-        force = self.mass * (a_target + self.k_p * error + self.k_i * x[0]) + road
+        force = self.mass * (a_target + self.k_p * error + self.k_i * x[_ERROR_INTEGRAL]) + road
         return error, force
 
     def f(self, t, x, u):
-        d_filter = (u["target_speed"] - x[1]) / self.t_filter
+        d_filter = (u["target_speed"] - x[_TARGET_FILTERED]) / self.t_filter
         w = self._stop_weight(u)
         error, force = self._demand(x, u)
         # conditional integration, made continuous: the integral fades out over WINDUP_BAND of the
@@ -135,7 +135,7 @@ class Driver(Component):
             s = (force + self.F_brake_max * (1.0 + WINDUP_BAND)) / (WINDUP_BAND * self.F_brake_max)
         d_integral = error * (1.0 if s >= 1.0 else (0.0 if s <= 0.0 else s))
         # stopping: the integral is bled off (at rest: reset, so the launch starts from the feed-forward)
-        return [(1.0 - w) * d_integral - w * x[0] / self.t_filter, d_filter]
+        return [(1.0 - w) * d_integral - w * x[_ERROR_INTEGRAL] / self.t_filter, d_filter]
 
     def g(self, t, x, u):
         error, force = self._demand(x, u)
@@ -144,3 +144,7 @@ class Driver(Component):
         brake = max(_clip01(-force / self.F_brake_max), w * self.hold_brake)
         return {"accelerator": accel, "throttle": 90.0 * accel, "brake": brake,
                 "speed_error": u["target_speed"] - u["vehicle_speed"], "force_demand": force}
+
+
+#: state indices, from the order of ``Driver.STATES`` (never typed by hand)
+_ERROR_INTEGRAL, _TARGET_FILTERED = state_indices(Driver.STATES, "speed_error_integral", "target_filtered")

@@ -18,8 +18,7 @@ from typing import NamedTuple
 
 from . import engine_heat, engine_losses, maps
 from . import quantities as q
-from .declare import Component, Input, Output, Parameter, ParameterError, RotationalPort, State
-from .jacobian import FD_STEP, StiffJacobian
+from .declare import Component, Input, Output, Parameter, ParameterError, RotationalPort, State, state_indices
 
 RPM = math.pi / 30.0          # rad/s per rpm
 R_GAS = 8.314                 # J/(mol K), universal gas constant (docs/models/engine.md E1)
@@ -606,21 +605,17 @@ class MeanValueEngine(Component):
         return engine_heat.warm_up_rate(self._heat_capacity, Q_wall, P_rub, self.UA_radiator, self.UA_ambient,
                                         x[_T_E], self.T_thermostat, self.T_ambient)
 
-    def _intake(self, x, u):
-        """The torques and the manifold balance at ``(x, u)``: (torques, dP_m/dt, the air per charge
-        entering the delay chain ``q_in``, mdot_ao, the idle valve command and its floor)."""
+    def f(self, t, x, u):
+        P_m, w = x[_P_M], x[_W_E]
         tq = self.torques(x, u)
+        T_fp = tq.friction + tq.pumping
         command = self._idle_command(x, u, tq.brake)
-        floor = self.valve_floor(u["throttle"], x[_W_E])
+        floor = self.valve_floor(u["throttle"], w)
         m_dot_ai, m_dot_ao, m_air, eta, _ = self._flows(x, u, self._valve(command, floor))
         dP = self._k_p * (m_dot_ai + u["vacuum_booster_flow"] - m_dot_ao)
-        return tq, dP, self._charge * eta * m_air, m_dot_ao, command, floor
-
-    def f(self, t, x, u):
-        w = x[_W_E]
-        tq, dP, q_in, m_dot_ao, command, floor = self._intake(x, u)
         dw = (tq.brake - u["crankshaft.tau"]) / self.J_e
         rate = self._stage_rate * (w if w > self.w_delay_min else self.w_delay_min)
+        q_in = self._charge * eta * m_air
         c = _CHARGE_1     # the four delay stages, in order; the last is the charge that burns
         d1 = rate * (q_in - x[c])
         d2 = rate * (x[c] - x[c + 1])
@@ -629,43 +624,7 @@ class MeanValueEngine(Component):
         e = self.idle_speed - w
         dz = e * _windup_factor(command, floor, 1.0, e, ANTI_WINDUP_BAND) * self.idle_window_factor(w)
         fuel = m_dot_ao * tq.fuelled / self.AFR
-        return [dP, dw, d1, d2, d3, d4, dz, fuel, tq.indicated * w, (tq.friction + tq.pumping) * w,
-                self._heating(x, tq, fuel)]
-
-    def f_with_jacobian(self, t, x, u, jacobian=True):
-        """``f`` and the stiff part of its Jacobian (``components.jacobian``), for the adapter's ROS2
-        (``integrator`` 1; docs/models/engine.md section 1.10): a dense block on the manifold pressure
-        and the four delay stages, the modes that bound an explicit sub-step (``substep_limit``), from
-        (E1), (E5) and (E10)::
-
-            d(dq_k/dt)/dq_(k-1) = r,   d(dq_k/dt)/dq_k = -r,   r = N w_e / 5.48   (the chain, exact)
-
-        and the columns of ``P_m`` and of the burning charge ``q_4`` by forward differences of ``f``
-        (they act through the flows, the idle governor and the torques); every other state's row on
-        those two columns is a tail (the crank speed, the fuel and energy accumulators, the idle
-        integral, the temperature), so that they follow the damped modes as the states do. The columns
-        of those other states are left out (slow modes: ROS2 is second order for any ``J``). Every branch
-        of the engine's laws is continuous: ``pattern`` is 0."""
-        d = self.f(t, x, u)
-        if not jacobian:
-            return d, 0
-        w = x[_W_E]
-        rate = self._stage_rate * (w if w > self.w_delay_min else self.w_delay_min)
-        cols = []
-        for j in (_P_M, _CHARGE_BURNING):
-            step = FD_STEP * max(1.0, abs(x[j])) if j == _P_M else FD_STEP * max(1e-6, abs(x[j]))
-            xp = list(x)
-            xp[j] += step
-            fp = self.f(t, xp, u)
-            cols.append([(fp[k] - d[k]) / step for k in range(len(x))])
-        col_p, col_q = cols
-        c1 = _CHARGE_1
-        block = (_P_M, c1, c1 + 1, c1 + 2, _CHARGE_BURNING)
-        chain = ((0.0, 0.0, 0.0), (-rate, 0.0, 0.0), (rate, -rate, 0.0), (0.0, rate, -rate), (0.0, 0.0, rate))
-        rows = tuple((col_p[k],) + chain[r] + (col_q[k],) for r, k in enumerate(block))
-        tails = tuple((k, tuple((j, v) for j, v in ((_P_M, col_p[k]), (_CHARGE_BURNING, col_q[k])) if v != 0.0))
-                      for k in range(len(x)) if k not in block and (col_p[k] != 0.0 or col_q[k] != 0.0))
-        return d, StiffJacobian((), None, 0.0, tails, 0, (block, rows))
+        return [dP, dw, d1, d2, d3, d4, dz, fuel, tq.indicated * w, T_fp * w, self._heating(x, tq, fuel)]
 
     def g(self, t, x, u):
         P_m, w = x[_P_M], x[_W_E]
@@ -950,9 +909,8 @@ class MapEngine(Component):
 
 
 #: state indices, from the order of the engines' ``STATES`` (never typed by hand)
-_MVE_STATE = {state.name: i for i, state in enumerate(MeanValueEngine.STATES)}
-_P_M, _W_E, _CHARGE_1, _CHARGE_BURNING, _IDLE_INTEGRAL, _FUEL, _E_INDICATED, _E_FRICTION, _T_E = (
-    _MVE_STATE[n] for n in ("P_m", "w_e", "charge_1", "charge_4", "idle_integral", "fuel_mass", "E_indicated",
-                            "E_friction", "T_e"))
-_MAP_STATE = {state.name: i for i, state in enumerate(MapEngine.STATES)}
-_MAP_W, _MAP_IDLE, _MAP_FUEL, _MAP_E_BRAKE = (_MAP_STATE[n] for n in ("w_e", "idle_integral", "fuel_mass", "E_brake"))
+_P_M, _W_E, _CHARGE_1, _CHARGE_BURNING, _IDLE_INTEGRAL, _FUEL, _E_INDICATED, _E_FRICTION, _T_E = state_indices(
+    MeanValueEngine.STATES, "P_m", "w_e", "charge_1", "charge_4", "idle_integral", "fuel_mass", "E_indicated",
+    "E_friction", "T_e")
+_MAP_W, _MAP_IDLE, _MAP_FUEL, _MAP_E_BRAKE = state_indices(MapEngine.STATES, "w_e", "idle_integral", "fuel_mass",
+                                                           "E_brake")

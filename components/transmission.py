@@ -251,7 +251,7 @@ import math
 
 from . import quantities as q
 from . import shadow
-from .declare import Component, Input, Output, Parameter, ParameterError, RotationalPort, State
+from .declare import Component, Input, Output, Parameter, ParameterError, RotationalPort, State, state_indices
 
 KMH = 3.6
 RPM = math.pi / 30.0          # rad/s per rpm
@@ -553,7 +553,7 @@ class AutomaticTransmission(Component):
         """The speed [km/h] the shift and lock-up schedules see (``schedule_speed_source``)."""
         if self.schedule_speed_source == 1:
             return u["vehicle_speed"] * KMH
-        return self.vehicle_speed_kmh(x[1])
+        return self.vehicle_speed_kmh(x[_W_OUT])
 
     def upshift_allowed(self, k: int, w_out: float) -> bool:
         """Upshift k -> k+1 leaves the input at ``R_(k+1) w_out``: not below ``min_input_speed_after_upshift``."""
@@ -579,7 +579,7 @@ class AutomaticTransmission(Component):
         return int(round(value))
 
     def _start_shift(self, t, x, u, target):
-        w_in, w_out = x[0], x[1]
+        w_in, w_out = x[_W_IN], x[_W_OUT]
         self.t_shift0 = t
         if target == 0:
             self.g_from, self.gear, self.mode = self.gear, 0, NEUTRAL
@@ -603,7 +603,7 @@ class AutomaticTransmission(Component):
         """Enter the inertia phase at t with the clutch capacity ``c_now`` (first control update now)."""
         self.mode = INERTIA_PHASE
         self.t_i0 = t
-        self.slip_i0 = x[0] - self.ratio_of[self.gear] * x[1]
+        self.slip_i0 = x[_W_IN] - self.ratio_of[self.gear] * x[_W_OUT]
         if self.slip_i0 == 0.0:
             self.slip_i0 = self.slip0
         self.C_a = self.C_b = c_now
@@ -625,8 +625,8 @@ class AutomaticTransmission(Component):
 
     def _control(self, t, x, u):
         """TCU control instant: new on-coming clutch capacity command (PI on the slip + feed-forward)."""
-        w_in = x[0]
-        slip = w_in - self.ratio_of[self.gear] * x[1]
+        w_in = x[_W_IN]
+        slip = w_in - self.ratio_of[self.gear] * x[_W_OUT]
         sgn = 1.0 if self.slip_i0 >= 0.0 else -1.0
         ts = self.t_control
         s_ref = self.slip_target(t)
@@ -672,7 +672,7 @@ class AutomaticTransmission(Component):
                 self._start_inertia(t, x, u, self._capacity(t))
             return x
         if mode == INERTIA_PHASE:
-            slip = x[0] - self.ratio_of[self.gear] * x[1]
+            slip = x[_W_IN] - self.ratio_of[self.gear] * x[_W_OUT]
             timeout = t - self.t_shift0 > 4.0 * (self.t_torque + self.t_inertia)
             if slip * self.slip0 <= 0.0 or abs(slip) <= 3.0 * self.slip_reg or timeout:
                 return self._lock(t, x)
@@ -681,8 +681,9 @@ class AutomaticTransmission(Component):
             return x
         if mode == LOCKED:
             R = self.ratio_of[self.gear]
-            if abs(x[0] - R * x[1]) > 1e-9 * (1.0 + abs(x[0])):     # initial states set inconsistently
-                x = [R * x[1], x[1], x[2]]
+            if abs(x[_W_IN] - R * x[_W_OUT]) > 1e-9 * (1.0 + abs(x[_W_IN])):     # initial states set inconsistently
+                x = list(x)
+                x[_W_IN] = R * x[_W_OUT]
         if t - self.t_last < self.t_min_gear and sel != SELECT_NEUTRAL:
             return x
         if sel == SELECT_NEUTRAL:
@@ -696,14 +697,14 @@ class AutomaticTransmission(Component):
             return self._start_shift(t, x, u, REVERSE)
         thr = u["throttle"]
         if mode == NEUTRAL or self.gear == REVERSE:
-            target = sel if sel > 0 else self.scheduled_gear(v, thr, x[1])
+            target = sel if sel > 0 else self.scheduled_gear(v, thr, x[_W_OUT])
             return self._start_shift(t, x, u, target)
         g = self.gear
         if sel > 0:
             return self._start_shift(t, x, u, sel) if sel != g else x
-        if g < self.n_gears and v > self.up_speed(g, thr) and self.upshift_allowed(g, x[1]):
+        if g < self.n_gears and v > self.up_speed(g, thr) and self.upshift_allowed(g, x[_W_OUT]):
             return self._start_shift(t, x, u, g + 1)
-        if g > 1 and (v < self.down_speed(g - 1, thr) or self.lugging(t, x[0])):
+        if g > 1 and (v < self.down_speed(g - 1, thr) or self.lugging(t, x[_W_IN])):
             return self._start_shift(t, x, u, g - 1)
         return x
 
@@ -720,8 +721,8 @@ class AutomaticTransmission(Component):
         if mode != LOCKED:
             return math.inf
         R, eta = self.ratio_of[self.gear], self.eta_of[self.gear]
-        th = math.tanh(x[1] / self.w_reg)
-        torque = abs(R * (u["input.tau"] - self.d_in * x[0]))
+        th = math.tanh(x[_W_OUT] / self.w_reg)
+        torque = abs(R * (u["input.tau"] - self.d_in * x[_W_IN]))
         lam = (self.d_in * R * R + (1.0 - eta) * torque * (1.0 - th * th) / self.w_reg) / (self.J_out + self.J_in * R * R)
         return 2.0 / lam if lam > 0.0 else math.inf
 
@@ -739,13 +740,13 @@ class AutomaticTransmission(Component):
     def _offgoing_torque(self, t, x, u):
         """Input-side torque the locked off-going clutch carries in the torque phase."""
         a_in = self._dynamics(t, x, u)[0]
-        w_in = x[0]
-        t_c = self._clutch(t, w_in - self.ratio_of[self.gear] * x[1])
+        w_in = x[_W_IN]
+        t_c = self._clutch(t, w_in - self.ratio_of[self.gear] * x[_W_OUT])
         return u["input.tau"] - self.d_in * w_in - t_c - self.J_in * a_in
 
     def _dynamics(self, t, x, u):
         """(dw_in/dt, dw_out/dt, power_loss, clutch torque, clutch slip)."""
-        w_in, w_out = x[0], x[1]
+        w_in, w_out = x[_W_IN], x[_W_OUT]
         tau_in, tau_out = u["input.tau"], u["output.tau"]
         drag = self.d_in * w_in
         dirn = math.tanh(w_out / self.w_reg)
@@ -775,10 +776,10 @@ class AutomaticTransmission(Component):
         return [a_in, a_out, p_loss]
 
     def kinetic_energy(self, x) -> float:
-        return 0.5 * (self.J_in * x[0] * x[0] + self.J_out * x[1] * x[1])
+        return 0.5 * (self.J_in * x[_W_IN] * x[_W_IN] + self.J_out * x[_W_OUT] * x[_W_OUT])
 
     def g(self, t, x, u):
-        w_in, w_out = x[0], x[1]
+        w_in, w_out = x[_W_IN], x[_W_OUT]
         rate_in, rate_out, p_loss, t_c, slip = self._dynamics(t, x, u)
         ratio = self.ratio_of[self.gear] if self.gear != 0 else 0.0
         speed_ratio = w_in / w_out if abs(w_out) > 1.0 else ratio
@@ -796,3 +797,7 @@ class AutomaticTransmission(Component):
             "vehicle_speed_schedule": self.schedule_speed_kmh(x, u) / KMH,
             "lockup": self.lockup_command(t),
         }
+
+
+#: state indices, from the order of ``AutomaticTransmission.STATES`` (never typed by hand)
+_W_IN, _W_OUT = state_indices(AutomaticTransmission.STATES, "w_in", "w_out")

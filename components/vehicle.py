@@ -24,7 +24,7 @@ from typing import NamedTuple
 from . import quantities as q
 from . import road_load as rl
 from . import tyre
-from .declare import Component, Input, Output, Parameter, ParameterError, RotationalPort, State
+from .declare import Component, Input, Output, Parameter, ParameterError, RotationalPort, State, state_indices
 from .jacobian import Pair, StiffJacobian
 
 #: Path curvature 1/R [1/m] (left turn positive). 1/m has no quantity in the shared table.
@@ -681,8 +681,7 @@ class Vehicle(Component):
 
 
 #: state indices, from the order of ``Vehicle.STATES`` (never typed by hand)
-_STATE_INDEX = {state.name: i for i, state in enumerate(Vehicle.STATES)}
-V, S = _STATE_INDEX["v"], _STATE_INDEX["s"]
-W, KAPPA = _STATE_INDEX["w_FL"], _STATE_INDEX["kappa_FL"]   # the first of four (FL, FR, RL, RR)
-E_TRACTION, E_DRAG, E_ROLL, E_BRAKE, E_SLIP, E_GRADE = (
-    _STATE_INDEX[n] for n in ("E_traction", "E_drag", "E_roll", "E_brake", "E_slip", "E_grade"))
+V, S = state_indices(Vehicle.STATES, "v", "s")
+W, KAPPA = state_indices(Vehicle.STATES, "w_FL", "kappa_FL")   # the first of four (FL, FR, RL, RR)
+E_TRACTION, E_DRAG, E_ROLL, E_BRAKE, E_SLIP, E_GRADE = state_indices(
+    Vehicle.STATES, "E_traction", "E_drag", "E_roll", "E_brake", "E_slip", "E_grade")

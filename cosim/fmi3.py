@@ -141,12 +141,12 @@ class Instance3(Instance):
                 raise ValueError(f"{self.name}.{name} is a constant and cannot be given a start value")
             group = self._groups("Set", [name])[0] if v.type != "String" else None
             self.guard(group.name if group else "fmi3SetString", math.nan,
-                       lambda: self._write_one(name, v, value))
+                       lambda: self._write_one(v, group, value))
 
-    def _write_one(self, name, v, value):
-        if v.type == "String":
+    def _write_one(self, v, group, value):
+        """Write one start value: a String by fmi3SetString, any other type through its value ``group``."""
+        if group is None:
             return self.slave.setString([v.valueReference], [str(value)])
-        group = self._groups("Set", [name])[0]
         group.values[0] = (bool(value) if group.is_bool else float(value) if group.is_float else int(value))
         self._check(group.name, group.call(self.slave.component, group.vrs, 1, group.values, 1), math.nan)
 
@@ -221,7 +221,8 @@ class Instance3(Instance):
         v = self.var(name)
         if v.type == "String":
             raise TypeError(f"{self.name}.{name} is a String: events set numbers only")
-        self.guard(f"fmi3Set{_CTYPES[fmi3_type(v)][1]}", time, lambda: self._write_one(name, v, value))
+        group = self._groups("Set", [name])[0]
+        self.guard(group.name, time, lambda: self._write_one(v, group, value))
 
     def set_real(self, name: str, value: float, time: float):
         self.set_value(name, value, time)

@@ -242,6 +242,7 @@ def physics_version() -> str:
 
 def document_digest(base: Path) -> str:
     """A hash of the base scenario as its document (every file it extends, merged)."""
+    from .document import ConnectionEntry
     from .scenario import load_document
 
     def plain(x):
@@ -249,7 +250,7 @@ def document_digest(base: Path) -> str:
             return {str(k): plain(v) for k, v in x.items()}
         if isinstance(x, list):
             return [plain(v) for v in x]
-        if hasattr(x, "a") and hasattr(x, "b"):  # a connection entry
+        if isinstance(x, ConnectionEntry):
             return [plain(x.a), plain(x.b)]
         return repr(x)
 

@@ -304,35 +304,3 @@ def test_integrator_parameter_of_the_fmu(fmu_path):
         inst.slave.doStep(0.0, 1e-3)
     assert any("'integrator'" in m and "RK4" in m for m in inst.messages)
     inst.close()
-
-
-@pytest.mark.parametrize("technology", [0, 1])
-def test_engine_stiff_jacobian_matches_forward_differences(technology):
-    """The mean-value engine's stiff block (manifold pressure, the four delay stages: the chain's columns
-    exact, the pressure's and the burning charge's by forward differences) and its tails (every other
-    state's row on those columns) against forward differences of ``f`` on all five columns, at 200
-    random operating points, idle governor acting or shut, the default engine and one with the
-    technology options (``docs/models/engine_technology.md``: efficiency, friction, warm-up): within
-    1e-3 of the largest entry of its row (two forward differences with different steps on the burning
-    charge, the engine's relative to the charge, the reference's absolute: their truncation errors
-    differ by ~1e-4 of a row's scale on the technology engine's nonlinear efficiency)."""
-    from components.engine import MeanValueEngine
-
-    rng = random.Random(3)
-    eng = MeanValueEngine(efficiency_model=technology, friction_model=technology, thermal_model=technology,
-                          T_start=293.15 if technology else 363.15)
-    worst = 0.0
-    for _ in range(200):
-        x = eng.initial_state()
-        x[1] = rng.uniform(70.0, 650.0)
-        x[0] = rng.uniform(0.1, 1.0) * eng.P_atm
-        x[2:6] = [q * rng.uniform(0.5, 1.5) for q in x[2:6]]
-        x[6] = rng.uniform(0.0, 2.0) * x[6]
-        u = {"throttle": rng.choice([0.0, 0.0, rng.uniform(0.0, 90.0)]),
-             "crankshaft.tau": rng.uniform(-50.0, 250.0), "vacuum_booster_flow": 0.0}
-        f0, jac = eng.f_with_jacobian(0.0, x, u)
-        fd = numerical(eng.f, 0.0, x, u, jac.dense[0], f0)
-        mine, full = _as_matrix(jac, len(x)), _as_matrix(fd, len(x))
-        scale = np.abs(full).max(axis=1, keepdims=True) + 1e-30
-        worst = max(worst, float((np.abs(mine - full) / scale).max()))
-    assert worst < 1e-3, worst
