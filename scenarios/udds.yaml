@@ -24,8 +24,8 @@ description: >
   and hand them the step-mean torques, so the lock-up damper and the drive shaft, stiff
   against those inertias, need no 2 ms step (the explicit coupling's limit: 3 ms already
   created energy at the drive shaft in 4th gear). Over the full WLTC this takes the fuel to
-  within 0.003 % of the monolithic reference at 52-56 s of wall time, where the 2 ms explicit
-  coupling took 228 s (docs/performance.md). Each FMU's integrator_step is 20 ms: a bound;
+  within 0.003 % of the monolithic reference at a quarter of the wall time of the 2 ms explicit
+  coupling (52-56 s against 228 s in one week's measurements; docs/performance.md). Each FMU's integrator_step is 20 ms: a bound;
   the engine, the converter and the gearbox sub-step by their own stiffness (the delay stages,
   the lock-up clutch's plastic flow and damper, a slipping shift clutch), the differential
   and the car take one ROS2 step. The price is the driveline's shuffle (~6 Hz in 2nd gear):
