@@ -323,40 +323,59 @@ def run_case(base: str, overrides: dict, csv_path: str | None, collect: list) ->
 
 # --------------------------------------------------------------------------- where the runs go
 class LocalPool:
-    """Worker processes on this machine (spawned: a fresh interpreter each, no FMU state inherited).
-    A worker that dies breaks the pool: the cases it held are retried once in a new pool."""
+    """Worker processes on this machine (spawned: a fresh interpreter each, no FMU state inherited), at
+    most ``workers`` cases in flight. A worker that dies breaks the pool, and the cases in flight then
+    cannot tell which of them it was: each is run again alone, and a case is reported failed only when
+    its worker died while it ran alone, after ``retries`` earlier deaths; the cases still queued are
+    not charged."""
 
     def __init__(self, workers: int):
         self.workers = max(1, int(workers))
 
     def map(self, tasks: list, retries: int = 1, fn=None):
         """``tasks``: [(tag, args)]; yields ``(tag, fn(*args))`` as cases finish (``fn``: :func:`run_case`)."""
+        from collections import deque
+
+        queue, suspects = deque(tasks), deque()
+        deaths = {tag: 0 for tag, _ in tasks}
+        while queue or suspects:
+            alone = bool(suspects)
+            for task, row in self._round(suspects if alone else queue, 1 if alone else self.workers, fn):
+                tag = task[0]
+                if row is not None:
+                    yield tag, row
+                    continue
+                deaths[tag] += 1
+                if alone and deaths[tag] > retries:
+                    yield tag, {"status": "failed", "message": f"its worker process died ({deaths[tag]} attempts, "
+                                "the last one alone)", "values": {}}
+                else:
+                    suspects.append(task)
+
+    @staticmethod
+    def _round(source, workers: int, fn):
+        """Run cases from ``source`` (a deque, consumed) in one pool of ``workers`` until it is empty or
+        the pool breaks; yields ``((tag, args), row)``, ``row`` None for a case in flight when the pool
+        broke (the round then ends, the rest of ``source`` untouched)."""
         import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor, as_completed
+        from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
         from concurrent.futures.process import BrokenProcessPool
 
-        attempts = {tag: 0 for tag, _ in tasks}
-        pending = dict(tasks)
-        while pending:
-            broken = False
-            with ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-                futures = {pool.submit(fn or run_case, *args): tag for tag, args in pending.items()}
-                for future in as_completed(futures):
-                    tag = futures[future]
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            in_flight, broken = {}, False
+            while in_flight or (source and not broken):
+                while source and not broken and len(in_flight) < workers:
+                    tag, args = source.popleft()
+                    in_flight[pool.submit(fn or run_case, *args)] = (tag, args)
+                done, _ = wait(in_flight, return_when=FIRST_COMPLETED)
+                for future in done:
+                    task = in_flight.pop(future)
                     try:
                         row = future.result()
                     except BrokenProcessPool:
                         broken = True
-                        attempts[tag] += 1
-                        if attempts[tag] > retries:
-                            pending.pop(tag)
-                            yield tag, {"status": "failed", "message": "its worker process died "
-                                        f"({attempts[tag]} attempts)", "values": {}}
-                        continue
-                    pending.pop(tag)
-                    yield tag, row
-            if not broken:
-                break
+                        row = None
+                    yield task, row
 
 
 class DaskPool:

@@ -202,3 +202,25 @@ def test_the_study_schema_accepts_the_shipped_studies_and_refuses_mistakes():
         assert not list(validator.iter_errors(yaml.safe_load(path.read_text()))), path
     bad = {"base": "x.yaml", "collect": {"v": {"finale": "car.speed"}}}
     assert list(validator.iter_errors(bad))
+
+
+def _case_or_death(kind):
+    """A stand-in case: 'dies' kills its worker process, any other kind takes 0.3 s and succeeds."""
+    if kind == "dies":
+        os._exit(9)
+    time.sleep(0.3)
+    return {"status": "ok", "message": "", "values": {"kind": kind}}
+
+
+def test_cases_in_flight_beside_a_dying_worker_are_not_charged_with_its_death():
+    """Two cases that kill their worker among eight, two workers: every death breaks the pool with a
+    bystander in flight. The bystanders are run again alone and succeed; each killer is reported
+    failed after dying alone (a budget of one retry), whatever the order."""
+    kinds = ["ok", "dies", "ok", "ok", "dies", "ok", "ok", "ok"]
+    rows = dict(LocalPool(2).map([(i, (k,)) for i, k in enumerate(kinds)], retries=1, fn=_case_or_death))
+    assert sorted(rows) == list(range(len(kinds)))
+    for i, kind in enumerate(kinds):
+        if kind == "dies":
+            assert rows[i]["status"] == "failed" and "last one alone" in rows[i]["message"], rows[i]
+        else:
+            assert rows[i] == {"status": "ok", "message": "", "values": {"kind": kind}}, rows[i]
