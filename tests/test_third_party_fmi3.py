@@ -11,14 +11,11 @@ from __future__ import annotations
 
 import math
 import re
-import shutil
-import subprocess
-import sys
-import zipfile
 from pathlib import Path
 
 import numpy as np
 import pytest
+from c_fmu import compile_fmu, fmi_headers
 
 from cosim.cli import main
 
@@ -141,25 +138,11 @@ def _stubs(header: Path) -> str:
 
 @pytest.fixture(scope="module")
 def lag3_fmu(tmp_path_factory) -> Path:
-    import fmpy
-
-    if not sys.platform.startswith("linux"):
-        pytest.skip("the test builds an x86_64-linux binary")
-    cc = shutil.which("gcc") or shutil.which("cc")
-    if cc is None:
-        pytest.skip("no C compiler")
-    headers = Path(fmpy.__file__).parent / "c-code"
-    work = tmp_path_factory.mktemp("lag3")
-    (work / "lag3.c").write_text(C_SOURCE + "\n" + _stubs(headers / "fmi3FunctionTypes.h") + "\n")
-    lib = work / "FirstOrderLag3.so"
-    subprocess.run([cc, "-shared", "-fPIC", "-O2", "-I", str(headers), str(work / "lag3.c"), "-o", str(lib), "-lm"],
-                   check=True, capture_output=True, text=True)
-    fmu = work / "FirstOrderLag3.fmu"
-    with zipfile.ZipFile(fmu, "w") as zf:
-        zf.writestr("modelDescription.xml", MODEL_DESCRIPTION)
-        zf.write(lib, "binaries/x86_64-linux/FirstOrderLag3.so")
     from fmpy.validation import validate_fmu
 
+    source = C_SOURCE + "\n" + _stubs(fmi_headers() / "fmi3FunctionTypes.h") + "\n"
+    fmu = compile_fmu(tmp_path_factory.mktemp("lag3"), "FirstOrderLag3", source, MODEL_DESCRIPTION,
+                      platform="x86_64-linux")
     assert validate_fmu(str(fmu)) == []
     return fmu
 

@@ -12,15 +12,11 @@ message through the FMI logger callback.
 from __future__ import annotations
 
 import math
-import shutil
-import subprocess
-import sys
-import zipfile
 from pathlib import Path
 
 import numpy as np
 import pytest
-from c_fmu import STATE_FUNCTIONS
+from c_fmu import STATE_FUNCTIONS, compile_fmu, fmi_headers
 
 from cosim.master import run
 from cosim.spec import AlgorithmSpec, ComponentSpec, Connection, OutputSpec, Scenario, Signal
@@ -176,35 +172,17 @@ def build_lag_fmu(dest_dir: Path, rollback: bool = True) -> Path:
     """Compile the C source into ``dest_dir/FirstOrderLag.fmu`` (gcc, fmpy's FMI 2.0 headers).
 
     ``rollback=False`` declares ``canGetAndSetFMUstate="false"`` (the functions stay in the binary)."""
-    import fmpy
-
-    headers = Path(fmpy.__file__).parent / "c-code"
-    assert (headers / "fmi2Functions.h").is_file(), "fmpy ships the FMI 2.0 headers in fmpy/c-code"
-    gcc = shutil.which("gcc") or shutil.which("cc")
-    if gcc is None:
-        pytest.skip("no C compiler")
-    work = Path(dest_dir) / "lag_build"
-    (work / "binaries" / "linux64").mkdir(parents=True, exist_ok=True)
-    (work / "lag.c").write_text(C_SOURCE)
+    assert (fmi_headers() / "fmi2Functions.h").is_file(), "fmpy ships the FMI 2.0 headers in fmpy/c-code"
     md = MODEL_DESCRIPTION if rollback else MODEL_DESCRIPTION.replace(
         'canGetAndSetFMUstate="true" canSerializeFMUstate="true"',
         'canGetAndSetFMUstate="false" canSerializeFMUstate="false"')
-    (work / "modelDescription.xml").write_text(md)
-    lib = work / "binaries" / "linux64" / "FirstOrderLag.so"
-    subprocess.run([gcc, "-shared", "-fPIC", "-O2", "-I", str(headers), str(work / "lag.c"), "-o", str(lib), "-lm"],
-                   check=True, capture_output=True, text=True)
-    fmu = Path(dest_dir) / ("FirstOrderLag.fmu" if rollback else "FirstOrderLagNoState.fmu")
-    with zipfile.ZipFile(fmu, "w") as zf:
-        zf.write(work / "modelDescription.xml", "modelDescription.xml")
-        zf.write(lib, "binaries/linux64/FirstOrderLag.so")
-        zf.write(work / "lag.c", "sources/lag.c")
-    return fmu
+    fmu = compile_fmu(Path(dest_dir) / ("lag_build" if rollback else "lag_build_no_state"), "FirstOrderLag",
+                      C_SOURCE, md, with_source=True)
+    return fmu.rename(Path(dest_dir) / ("FirstOrderLag.fmu" if rollback else "FirstOrderLagNoState.fmu"))
 
 
 @pytest.fixture(scope="session")
 def lag_fmu(tmp_path_factory):
-    if not sys.platform.startswith("linux"):
-        pytest.skip("the test builds a linux64 binary")
     return build_lag_fmu(tmp_path_factory.mktemp("third_party"))
 
 

@@ -10,15 +10,11 @@ step from ``t >= stop_at`` returns fmi2Discard and ``fmi2GetBooleanStatus(fmi2Te
 """
 from __future__ import annotations
 
-import shutil
-import subprocess
-import sys
-import zipfile
 from pathlib import Path
 
 import numpy as np
 import pytest
-from c_fmu import STATE_FUNCTIONS
+from c_fmu import STATE_FUNCTIONS, compile_fmu
 
 from cosim.cli import main
 
@@ -160,25 +156,9 @@ MODEL_DESCRIPTION = """<?xml version="1.0" encoding="UTF-8"?>
 @pytest.fixture(scope="module")
 def probe_fmu(tmp_path_factory) -> Path:
     """``TypesProbe.fmu``, compiled with the system's C compiler against fmpy's FMI 2.0 headers."""
-    import fmpy
-
-    if not sys.platform.startswith("linux"):
-        pytest.skip("the test builds a linux64 binary")
-    cc = shutil.which("gcc") or shutil.which("cc")
-    if cc is None:
-        pytest.skip("no C compiler")
-    work = tmp_path_factory.mktemp("types_probe")
-    (work / "binaries" / "linux64").mkdir(parents=True)
-    (work / "probe.c").write_text(C_SOURCE)
-    lib = work / "binaries" / "linux64" / "TypesProbe.so"
-    subprocess.run([cc, "-shared", "-fPIC", "-O2", "-I", str(Path(fmpy.__file__).parent / "c-code"),
-                    str(work / "probe.c"), "-o", str(lib)], check=True, capture_output=True, text=True)
-    fmu = work / "TypesProbe.fmu"
-    with zipfile.ZipFile(fmu, "w") as zf:
-        zf.writestr("modelDescription.xml", MODEL_DESCRIPTION)
-        zf.write(lib, "binaries/linux64/TypesProbe.so")
     from fmpy.validation import validate_fmu
 
+    fmu = compile_fmu(tmp_path_factory.mktemp("types_probe"), "TypesProbe", C_SOURCE, MODEL_DESCRIPTION)
     assert validate_fmu(str(fmu)) == []
     return fmu
 
