@@ -154,10 +154,18 @@ def _fmpy_job(job):
 
 
 if __name__ == "__main__":  # python tests/test_ssp.py <tool> <job.json>
+    import time
+
     tool, path = sys.argv[1], sys.argv[2]
     jobs = json.loads(Path(path).read_text())
     runner = {"ecospy": _ecospy_job, "libcosim": _libcosim_job, "fmpy": _fmpy_job}[tool]
-    print("RESULT " + json.dumps({key: runner(job) for key, job in jobs.items()}))
+    results, walls = {}, {}
+    for key, job in jobs.items():
+        t0 = time.perf_counter()
+        results[key] = runner(job)
+        walls[key] = time.perf_counter() - t0   # loading the archive, instantiating, stepping, reading
+    print("RESULT " + json.dumps(results))
+    print("WALL " + json.dumps(walls))  # read by benchmarks/peer_hosts.py
     sys.exit(0)
 
 
