@@ -10,9 +10,9 @@ import math
 
 from . import units
 from .cycle_results import WEIGHTINGS, CycleSpec, Fuel, Phase
+from .document import check_keys, kind_of, need_map, need_seq
 from .drive_quality import DT, RoadLoad
 from .errors import ScenarioError, did_you_mean
-from .scenario import _kind, _need_map, _need_seq, check_keys
 
 #: key -> (SI unit, what it is); the default variables are CycleSpec's
 SIGNALS = {"speed": ("m/s", "a speed"), "target_speed": ("m/s", "a speed"), "distance": ("m", "a distance"),
@@ -32,7 +32,7 @@ def parse(builder, doc) -> CycleSpec | None:
     """The ``cycle:`` key of the merged document, or None without one (``cycle: null`` drops a base's)."""
     if doc.get("cycle") is None:
         return None
-    c = _need_map(doc["cycle"], doc.vloc("cycle"), "cycle:")
+    c = need_map(doc["cycle"], doc.vloc("cycle"), "cycle:")
     check_keys(c, CYCLE_KEYS, "cycle:")
     spec = CycleSpec()
     for key, (si, what) in SIGNALS.items():
@@ -58,7 +58,7 @@ def parse(builder, doc) -> CycleSpec | None:
     if "weighting" in c:
         w, wloc = c["weighting"], c.vloc("weighting")
         if not isinstance(w, str) or w not in WEIGHTINGS:
-            raise ScenarioError(f"cycle: weighting must be one of {', '.join(WEIGHTINGS)}, not {_kind(w)}"
+            raise ScenarioError(f"cycle: weighting must be one of {', '.join(WEIGHTINGS)}, not {kind_of(w)}"
                                 f"{did_you_mean(str(w), WEIGHTINGS) if isinstance(w, str) else ''}", wloc)
         spec.weighting = None if w == "none" else w
         if w == "ftp" and len(spec.phases) != 3:
@@ -66,7 +66,7 @@ def parse(builder, doc) -> CycleSpec | None:
                                 f"in that order), not {len(spec.phases)}", wloc)
     _j2951(builder, c, spec)
     if c.get("fuel") is not None:
-        f = _need_map(c["fuel"], c.vloc("fuel"), "cycle: fuel")
+        f = need_map(c["fuel"], c.vloc("fuel"), "cycle: fuel")
         check_keys(f, tuple(FUEL), "cycle: fuel")
         values = {}
         for key, (unit, lo, hi) in FUEL.items():
@@ -94,19 +94,19 @@ def _factor(model, v, si, what, kind, loc) -> float:
 def _phases(builder, c) -> list:
     if c.get("phases") is None:
         return []
-    seq = _need_seq(c["phases"], c.vloc("phases"), "cycle: phases")
+    seq = need_seq(c["phases"], c.vloc("phases"), "cycle: phases")
     out, seen = [], {}
     t0, t1 = builder.s.start_time, builder.s.stop_time
     for i, item in enumerate(seq):
         loc = seq.iloc(i)
-        p = _need_map(item, loc, "a phase")
+        p = need_map(item, loc, "a phase")
         check_keys(p, PHASE_KEYS, "a phase")
         for key in PHASE_KEYS:
             if key not in p:
                 raise ScenarioError(f"a phase needs {key}: (keys: {', '.join(PHASE_KEYS)})", loc)
         name = p["name"]
         if not isinstance(name, str) or not name.strip() or not name.isprintable():
-            raise ScenarioError(f"a phase's name must be one line of text, not {_kind(name)}", p.vloc("name"))
+            raise ScenarioError(f"a phase's name must be one line of text, not {kind_of(name)}", p.vloc("name"))
         if name in seen:
             raise ScenarioError(f"phase '{name}' is declared twice (first at line {seen[name].line})",
                                 p.vloc("name"))
@@ -148,7 +148,7 @@ def _j2951(builder, c, spec) -> None:
         spec.test_mass = default("test_mass")
         spec.sources["test_mass"] = f"{inst}.mass"
     if "road_load" in c:
-        rl = _need_map(c["road_load"], c.vloc("road_load"), "cycle: road_load")
+        rl = need_map(c["road_load"], c.vloc("road_load"), "cycle: road_load")
         check_keys(rl, tuple(ROAD_LOAD), "cycle: road_load")
         missing = [k for k in ROAD_LOAD if k not in rl]
         if missing:

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from . import units
+from .errors import ScenarioError, did_you_mean
 from .spec import Location
 
 
@@ -67,3 +69,37 @@ def located(value, loc: Location):
     if isinstance(value, (list, tuple)):
         return Seq(loc, [located(item, loc) for item in value], [loc] * len(value))
     return value
+
+
+# --------------------------------------------------------------------------- checks of a document's shape
+def check_keys(m: Map, allowed, what: str) -> None:
+    """Refuse a key of ``m`` not in ``allowed``, naming it, its place and the nearest allowed key."""
+    for key in m:
+        if key not in allowed:
+            raise ScenarioError(f"unknown key '{key}' in {what}{did_you_mean(key, allowed)} "
+                                f"(allowed: {', '.join(allowed)})", m.kloc(key))
+
+
+def need_map(value, loc, what) -> Map:
+    """``value`` if it is a mapping, else a located error naming ``what``."""
+    if not isinstance(value, Map):
+        raise ScenarioError(f"{what} must be a mapping (key: value), not {kind_of(value)}", loc)
+    return value
+
+
+def need_seq(value, loc, what) -> Seq:
+    """``value`` if it is a list, else a located error naming ``what``."""
+    if not isinstance(value, Seq):
+        raise ScenarioError(f"{what} must be a list, not {kind_of(value)}", loc)
+    return value
+
+
+def kind_of(value) -> str:
+    """What ``value`` is, for a message: a mapping, a list, empty, or the value itself (shortened)."""
+    if isinstance(value, Map):
+        return "a mapping"
+    if isinstance(value, Seq):
+        return "a list"
+    if value is None:
+        return "empty"
+    return units.short(value)

@@ -28,15 +28,14 @@ import re
 import sys
 import zipfile
 from collections.abc import Hashable
-from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
 
 from . import signals as sig
-from . import units
+from . import cycle_key, units
 from .algorithms import ALGORITHMS
-from .document import ConnectionEntry, Map, Seq, located
+from .document import ConnectionEntry, Map, Seq, check_keys, kind_of, located, need_map, need_seq
 from .errors import ScenarioError, did_you_mean, one_line
 from .overrides import apply_to_document, unknown_instance
 from .overrides import parse as parse_overrides
@@ -217,35 +216,6 @@ def read_yaml(path: Path) -> Map:
     return doc
 
 
-def check_keys(m: Map, allowed, what: str) -> None:
-    for key in m:
-        if key not in allowed:
-            raise ScenarioError(f"unknown key '{key}' in {what}{did_you_mean(key, allowed)} "
-                                f"(allowed: {', '.join(allowed)})", m.kloc(key))
-
-
-def _need_map(value, loc, what) -> Map:
-    if not isinstance(value, Map):
-        raise ScenarioError(f"{what} must be a mapping (key: value), not {_kind(value)}", loc)
-    return value
-
-
-def _need_seq(value, loc, what) -> Seq:
-    if not isinstance(value, Seq):
-        raise ScenarioError(f"{what} must be a list, not {_kind(value)}", loc)
-    return value
-
-
-def _kind(value) -> str:
-    if isinstance(value, Map):
-        return "a mapping"
-    if isinstance(value, Seq):
-        return "a list"
-    if value is None:
-        return "empty"
-    return units.short(value)
-
-
 # =========================================================================== extends: and merging
 def _normalize_connections(doc: Map) -> None:
     """``connections:`` as a mapping, or a list of one-entry mappings / ``"a -> b"`` / ``[a, b]``."""
@@ -272,11 +242,11 @@ def _normalize_connections(doc: Map) -> None:
                 conn = ConnectionEntry(item[0], item[1], iloc)
             else:
                 raise ScenarioError("a connection is 'a.port: b.port', 'a.x -> b.y' or [a.x, b.y], "
-                                    f"not {_kind(item)}", iloc)
+                                    f"not {kind_of(item)}", iloc)
             out.append(conn)
             out.locs.append(iloc)
     else:
-        raise ScenarioError(f"connections: must be a mapping or a list, not {_kind(raw)}", loc)
+        raise ScenarioError(f"connections: must be a mapping or a list, not {kind_of(raw)}", loc)
     doc["connections"] = out
 
 
@@ -360,7 +330,7 @@ def prepare(doc: Map, path: Path, _stack=()) -> Map:
         return doc
     ext, loc = doc["extends"], doc.vloc("extends")
     if not isinstance(ext, str) or not ext.strip():
-        raise ScenarioError(f"extends: must be the path of another scenario file, not {_kind(ext)}", loc)
+        raise ScenarioError(f"extends: must be the path of another scenario file, not {kind_of(ext)}", loc)
     base_path = input_file(ext, loc, "extends: file")
     chain = _stack + (path,)
     if base_path in chain:
@@ -469,7 +439,7 @@ class _SignalReader:
         if isinstance(self.entry, Map) and "unit" in self.entry:
             uloc = self.entry.vloc("unit")
             if not isinstance(self.default_unit, str):
-                raise ScenarioError(f"unit: expected a unit name such as 'km/h', not {_kind(self.default_unit)}", uloc)
+                raise ScenarioError(f"unit: expected a unit name such as 'km/h', not {kind_of(self.default_unit)}", uloc)
             self.b.quantity(f"1 {self.default_unit}", uloc, self.unit, self.model.units, what=f"signal {self.name}")
 
     def error(self, message: str, loc: Location | None = None):
@@ -477,7 +447,7 @@ class _SignalReader:
 
     @staticmethod
     def kind_of(value) -> str:
-        return _kind(value)
+        return kind_of(value)
 
     def value(self, x, loc: Location | None = None, difference: bool = False) -> float:
         """A value of the driven input, in its unit (a bare number in the entry's ``unit:``)."""
@@ -489,13 +459,13 @@ class _SignalReader:
 
     def sequence(self, body, what: str):
         """``(item, its location)`` of a list."""
-        items = _need_seq(body, self.bloc, what)
+        items = need_seq(body, self.bloc, what)
         return [(item, items.iloc(i)) for i, item in enumerate(items)]
 
     def arguments(self, body, kind: str, spec: dict) -> list:
         """The mapping ``body`` of a kind's arguments (``spec``: name -> (type, default or REQUIRED)), each
         converted by its type, in the order of ``spec``."""
-        args = _need_map(body, self.bloc, f"{kind}:")
+        args = need_map(body, self.bloc, f"{kind}:")
         required = tuple(n for n, (_, d) in spec.items() if d is sig.REQUIRED)
         optional = tuple(n for n in spec if n not in required)
         check_keys(args, required + optional, f"{kind}:")
@@ -525,7 +495,7 @@ class _SignalReader:
         """``(times, values, time scale to s, (a, b))`` of a CSV file's two columns; ``a x + b`` converts a
         value from the entry's ``unit:`` to the input's."""
         if not isinstance(body, str):
-            raise ScenarioError(f"csv: expected the path of a CSV file, not {_kind(body)}", self.bloc)
+            raise ScenarioError(f"csv: expected the path of a CSV file, not {kind_of(body)}", self.bloc)
         path = input_file(body, self.bloc, "CSV file")
         times, raw = sig.read_csv_columns(Path(_display(path)), time_column, value_column)
         entry = self.entry
@@ -578,7 +548,7 @@ class _Builder:
     def ref(self, text, loc, ports=False, what="variable"):
         """``"inst.var"`` -> ``(inst, var, ModelVariable)``; with ``ports``, ``(inst, port, None)`` for a port."""
         if not isinstance(text, str) or "." not in text:
-            raise ScenarioError(f"expected 'instance.{what}', not {_kind(text)}", loc)
+            raise ScenarioError(f"expected 'instance.{what}', not {kind_of(text)}", loc)
         inst, _, name = text.strip().partition(".")
         model = self.model(inst, loc)
         if name in model.vars:
@@ -606,7 +576,7 @@ class _Builder:
             except units.UnitError as exc:
                 raise ScenarioError(f"{what}: {exc}", loc) from None
             if unit or not float(number).is_integer():
-                raise ScenarioError(f"{what}: expected an integer, not {_kind(value)}", loc)
+                raise ScenarioError(f"{what}: expected an integer, not {kind_of(value)}", loc)
             lo, hi = -2.0 ** 31, 2.0 ** 31 - 1  # fmi2Integer is a 32-bit int
             if check_range and not difference:
                 lo = max(lo, float(v.min)) if v.min is not None else lo
@@ -617,10 +587,10 @@ class _Builder:
         if v.type == "Boolean":
             if isinstance(value, bool) or value in (0, 1):
                 return bool(value)
-            raise ScenarioError(f"{what}: expected true or false, not {_kind(value)}", loc)
+            raise ScenarioError(f"{what}: expected true or false, not {kind_of(value)}", loc)
         if v.type == "String":
             if isinstance(value, (Map, Seq)) or value is None:
-                raise ScenarioError(f"{what}: expected a string, not {_kind(value)}", loc)
+                raise ScenarioError(f"{what}: expected a string, not {kind_of(value)}", loc)
             return str(value)
         raise ScenarioError(f"{what}: variables of type {v.type} cannot be set", loc)
 
@@ -628,7 +598,7 @@ class _Builder:
     def resolve_fmu(self, value, loc) -> tuple:
         """``(path, label, registry name or None)`` of a registry name (built on demand) or an FMU path (relative to its file)."""
         if not isinstance(value, str) or not value.strip():
-            raise ScenarioError(f"fmu: expected a registry name or a path to a .fmu file, not {_kind(value)}", loc)
+            raise ScenarioError(f"fmu: expected a registry name or a path to a .fmu file, not {kind_of(value)}", loc)
         value = value.strip()
         if value.endswith(".fmu") or "/" in value or os.sep in value:
             path = input_file(value, loc, "FMU file")
@@ -656,7 +626,7 @@ class _Builder:
         if isinstance(entry, str):
             fmu_value, fmu_loc, entry = entry, loc, Map(loc)
         else:
-            entry = _need_map(entry, loc, f"{what} '{name}'")
+            entry = need_map(entry, loc, f"{what} '{name}'")
             check_keys(entry, COMPONENT_KEYS, f"{what} '{name}'")
             if "fmu" not in entry:
                 raise ScenarioError(f"{what} '{name}' needs fmu: (a registry name or a .fmu path)", loc)
@@ -682,14 +652,14 @@ class _Builder:
         for key in ("parameters", "start"):
             if key not in entry or entry[key] is None:
                 continue
-            values = _need_map(entry[key], entry.vloc(key), f"{name}.{key}")
+            values = need_map(entry[key], entry.vloc(key), f"{name}.{key}")
             for var, value in values.items():
                 self.start_value(spec, model, var, value, values.kloc(var), values.vloc(var),
                                  "parameter" if key == "parameters" else "variable")
         if "step_multiple" in entry:
             n, nloc = entry["step_multiple"], entry.vloc("step_multiple")
             if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-                raise ScenarioError(f"{name}.step_multiple must be a whole number >= 1, not {_kind(n)}", nloc)
+                raise ScenarioError(f"{name}.step_multiple must be a whole number >= 1, not {kind_of(n)}", nloc)
             spec.step_multiple = n
             self.multiple_loc[name] = nloc
         return spec, model
@@ -722,7 +692,7 @@ class _Builder:
     def components(self):
         if "components" not in self.doc or not self.doc["components"]:
             raise ScenarioError("the scenario has no components:", self.doc.loc)
-        comps = _need_map(self.doc["components"], self.doc.vloc("components"), "components:")
+        comps = need_map(self.doc["components"], self.doc.vloc("components"), "components:")
         for name, entry in comps.items():
             spec, model = self.component(name, entry, comps.kloc(name), "component")
             self.s.components[name] = spec
@@ -732,7 +702,7 @@ class _Builder:
     def replacements(self):
         if not self.doc.get("replace"):
             return
-        reps = _need_map(self.doc["replace"], self.doc.vloc("replace"), "replace:")
+        reps = need_map(self.doc["replace"], self.doc.vloc("replace"), "replace:")
         for name, entry in reps.items():
             loc = reps.kloc(name)
             if name not in self.models:
@@ -864,7 +834,7 @@ class _Builder:
     def signals(self):
         if not self.doc.get("signals"):
             return
-        sigs = _need_map(self.doc["signals"], self.doc.vloc("signals"), "signals:")
+        sigs = need_map(self.doc["signals"], self.doc.vloc("signals"), "signals:")
         for target, spec in sigs.items():
             loc = sigs.kloc(target)
             inst, var, v = self.ref(target, loc)
@@ -912,12 +882,12 @@ class _Builder:
     def events(self):
         if not self.doc.get("events"):
             return
-        evs = _need_seq(self.doc["events"], self.doc.vloc("events"), "events:")
+        evs = need_seq(self.doc["events"], self.doc.vloc("events"), "events:")
         active = set()
         found = []
         for i, ev in enumerate(evs):
             eloc = evs.iloc(i)
-            ev = _need_map(ev, eloc, "an event")
+            ev = need_map(ev, eloc, "an event")
             check_keys(ev, EVENT_KEYS, "an event")
             if "at" not in ev:
                 raise ScenarioError("an event needs at: (its time, e.g. at: 5 s)", eloc)
@@ -930,10 +900,10 @@ class _Builder:
                 if action == "reset":
                     if isinstance(body, str):
                         body = Seq(bloc, [body], [bloc])
-                    items = _need_seq(body, bloc, "reset:")
+                    items = need_seq(body, bloc, "reset:")
                     pairs = [(x, items.iloc(k), None) for k, x in enumerate(items)]
                 else:
-                    items = _need_map(body, bloc, f"{action}:")
+                    items = need_map(body, bloc, f"{action}:")
                     pairs = [(x, items.kloc(x), (items[x], items.vloc(x))) for x in items]
                 for target, tloc, val in pairs:
                     inst, var, v = self.ref(target, tloc)
@@ -982,25 +952,25 @@ class _Builder:
         wloc = stop.vloc("when")
         if isinstance(when, str):
             when = Seq(wloc, [when], [wloc])
-        when = _need_seq(when, wloc, "stop: when") if when else ()
+        when = need_seq(when, wloc, "stop: when") if when else ()
         for k, text in enumerate(when):
             cloc = when.iloc(k)
             m = _split_condition(text) if isinstance(text, str) else None
             if not m:
                 raise ScenarioError(f"stop condition must read 'instance.variable <op> value [unit]' with <op> one "
-                                    f"of {' '.join(OPERATORS)}, not {_kind(text)}", cloc)
+                                    f"of {' '.join(OPERATORS)}, not {kind_of(text)}", cloc)
             inst, var, v = self.ref(m[0], cloc)
             model = self.models[inst]
             if v.type == "String":
                 raise ScenarioError(f"stop condition on a String variable {inst}.{var}", cloc)
             if v.type == "Real":
                 threshold = self.quantity(m[2], cloc, model.unit_of(v), model.units,
-                                          what=f"stop condition {_kind(text)}")
+                                          what=f"stop condition {kind_of(text)}")
             else:
                 raw = m[2].lower()
                 booleans = {"true": 1.0, "false": 0.0}
                 threshold = booleans[raw] if raw in booleans else self.quantity(
-                    raw, cloc, None, what=f"stop condition {_kind(text)}")
+                    raw, cloc, None, what=f"stop condition {kind_of(text)}")
             self.s.stop_conditions.append(StopCondition(text=text.strip(), variable=(inst, var), op=m[1],
                                                         threshold=threshold, location=cloc))
         for e in self.s.events:
@@ -1013,7 +983,7 @@ class _Builder:
         self.s.algorithm = alg
         if not self.doc.get("algorithm"):
             return
-        a = _need_map(self.doc["algorithm"], self.doc.vloc("algorithm"), "algorithm:")
+        a = need_map(self.doc["algorithm"], self.doc.vloc("algorithm"), "algorithm:")
         check_keys(a, ALGORITHM_KEYS, "algorithm:")
         if "method" in a:
             method = a["method"]
@@ -1032,7 +1002,7 @@ class _Builder:
             ad = a["adaptive"]
             if ad is True:
                 ad = Map(a.vloc("adaptive"))
-            ad = _need_map(ad, a.vloc("adaptive"), "adaptive:")
+            ad = need_map(ad, a.vloc("adaptive"), "adaptive:")
             check_keys(ad, ADAPTIVE_KEYS, "adaptive:")
             out = adaptive_settings(alg.step)
             for key in ("tolerance", "safety"):
@@ -1102,7 +1072,7 @@ class _Builder:
                                     loc)
             for name in group:
                 if not isinstance(name, str) or name not in self.s.components:
-                    raise ScenarioError(f"jacobi_groups: no component {_kind(name)}{did_you_mean(str(name), names)}",
+                    raise ScenarioError(f"jacobi_groups: no component {kind_of(name)}{did_you_mean(str(name), names)}",
                                         loc)
                 if name in seen:
                     raise ScenarioError(f"jacobi_groups: {name!r} is in two groups", loc)
@@ -1113,7 +1083,7 @@ class _Builder:
         out = OutputSpec()
         self.s.output = out
         o = self.doc.get("output")
-        o = _need_map(o, self.doc.vloc("output"), "output:") if o else Map(self.doc.loc)
+        o = need_map(o, self.doc.vloc("output"), "output:") if o else Map(self.doc.loc)
         check_keys(o, OUTPUT_KEYS, "output:")
         self.output_loc = o.vloc("interval")
         if "interval" in o:
@@ -1136,7 +1106,7 @@ class _Builder:
             items = o["variables"]
             if isinstance(items, str):
                 items = Seq(o.vloc("variables"), [items], [o.vloc("variables")])
-            items = _need_seq(items, o.vloc("variables"), "output: variables")
+            items = need_seq(items, o.vloc("variables"), "output: variables")
             for k, pattern in enumerate(items):
                 for key in self.expand(pattern, items.iloc(k)):
                     add(key)
@@ -1150,12 +1120,12 @@ class _Builder:
                 for n in model.port_variables() or [v.name for v in outputs if v.type != "String"]:
                     add((name, n))
         if "plot" in o and o["plot"]:
-            panels = _need_seq(o["plot"], o.vloc("plot"), "output: plot")
+            panels = need_seq(o["plot"], o.vloc("plot"), "output: plot")
             for k, panel in enumerate(panels):
                 ploc = panels.iloc(k)
                 if isinstance(panel, str):
                     panel = Seq(ploc, [panel], [ploc])
-                panel = _need_seq(panel, ploc, "a plot panel")
+                panel = need_seq(panel, ploc, "a plot panel")
                 names = []
                 for j, item in enumerate(panel):
                     for key in self.expand(item, panel.iloc(j)):
@@ -1169,7 +1139,7 @@ class _Builder:
     def expand(self, pattern, loc) -> list:
         """A variable, a port (both its variables) or a wildcard (``engine.*``) -> [(inst, var)]."""
         if not isinstance(pattern, str):
-            raise ScenarioError(f"expected 'instance.variable' (wildcards * ? allowed), not {_kind(pattern)}", loc)
+            raise ScenarioError(f"expected 'instance.variable' (wildcards * ? allowed), not {kind_of(pattern)}", loc)
         pattern = pattern.strip()
         if any(ch in pattern for ch in "*?["):
             hits = [(inst, v.name) for inst, m in self.models.items() for v in m.md.modelVariables
@@ -1188,9 +1158,7 @@ class _Builder:
 
     def cycle(self):
         """``cycle:`` (drive-cycle results; after ``output:``, whose recording it extends): cosim.cycle_key."""
-        from .cycle_key import parse
-
-        self.s.cycle = parse(self, self.doc)
+        self.s.cycle = cycle_key.parse(self, self.doc)
 
     def unconnected(self):
         shadowed = {c.target for c in self.s.shadow_connections} if self.s.algorithm.shadow_inertias else set()
@@ -1247,7 +1215,7 @@ class _Builder:
                                     f"the {most:.0e} a run may take", loc)
         for name, c in s.components.items():
             if c.step_multiple > 1 and c.step_multiple > span / alg.step:  # int > float: exact, no overflow
-                raise ScenarioError(f"{name}.step_multiple {_kind(c.step_multiple)} times the step {_g(alg.step)} s "
+                raise ScenarioError(f"{name}.step_multiple {kind_of(c.step_multiple)} times the step {_g(alg.step)} s "
                                     f"is longer than the run ({_g(span)} s): {name} would never step",
                                     self.multiple_loc.get(name, c.location))
         for x in s.signals:  # e.g. a sine whose phase 2 pi f t overflows by the stop time
@@ -1314,7 +1282,7 @@ def build_scenario(document, path=None, build: bool = True, log=_log_stderr, ove
     where = Path(path).resolve() if path is not None else Path.cwd() / "<dict>"
     if not isinstance(document, Map):
         if not isinstance(document, dict):
-            raise ScenarioError(f"a scenario is a mapping of its keys, not {_kind(document)}", Location(str(where)))
+            raise ScenarioError(f"a scenario is a mapping of its keys, not {kind_of(document)}", Location(str(where)))
         document = prepare(located(document, Location(str(where))), where)
     changes = parse_overrides(overrides) if overrides else []
     apply_to_document(document, changes)

@@ -101,7 +101,7 @@ def _factor(target, spec, loc, design_is_lhs: bool):
         return list(spec)
     if not isinstance(spec, Map) or "from" not in spec or "to" not in spec:
         raise ScenarioError(f"factor {target}: a list of values or {{from: ..., to: ..., count: n}}", loc)
-    from .scenario import check_keys
+    from .document import check_keys
 
     check_keys(spec, ("from", "to", "count"), f"factor {target}")
     low, unit = _split_unit(spec["from"], spec.vloc("from"), f"factor {target}: from")
@@ -181,7 +181,8 @@ def _collect(name, spec, loc) -> Collect:
 
 def load_study(path) -> Study:
     """Read and check a study file (the base scenario is checked when the study runs)."""
-    from .scenario import _need_map, check_keys, input_file, read_yaml
+    from .document import check_keys, need_map
+    from .scenario import input_file, read_yaml
 
     path = Path(path).resolve()
     doc = read_yaml(path)
@@ -193,7 +194,7 @@ def load_study(path) -> Study:
     lhs = isinstance(design, Map) and "latin_hypercube" in design
     factors = {}
     if doc.get("factors") is not None:
-        fmap = _need_map(doc["factors"], doc.vloc("factors"), "factors:")
+        fmap = need_map(doc["factors"], doc.vloc("factors"), "factors:")
         for target, spec in fmap.items():
             factors[str(target)] = _factor(str(target), spec, fmap.vloc(target), lhs)
     if design == "grid":
@@ -201,7 +202,7 @@ def load_study(path) -> Study:
         cases = [dict(zip(names, combo)) for combo in itertools.product(*(factors[n] for n in names))]
     elif lhs:
         check_keys(design, ("latin_hypercube",), "design:")
-        opts = _need_map(design["latin_hypercube"], design.vloc("latin_hypercube"), "latin_hypercube:")
+        opts = need_map(design["latin_hypercube"], design.vloc("latin_hypercube"), "latin_hypercube:")
         check_keys(opts, ("samples", "seed"), "latin_hypercube:")
         samples, seed = opts.get("samples"), opts.get("seed", 0)
         if isinstance(samples, bool) or not isinstance(samples, int) or not 1 <= samples <= MAX_CASES:
@@ -227,7 +228,7 @@ def load_study(path) -> Study:
         raise ScenarioError(f"the study has {len(cases)} cases, more than {MAX_CASES}", doc.vloc("factors"))
     collect = []
     if doc.get("collect") is not None:
-        cmap = _need_map(doc["collect"], doc.vloc("collect"), "collect:")
+        cmap = need_map(doc["collect"], doc.vloc("collect"), "collect:")
         collect = [_collect(str(name), spec, cmap.vloc(name)) for name, spec in cmap.items()]
     description = doc.get("description") or ""
     return Study(path, base, factors, cases or [{}], collect, str(description))
