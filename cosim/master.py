@@ -221,15 +221,13 @@ class _Run:
     def loop(self, interrupt):
         """Step until the stop time, a stop condition or an interruption (``t``: the time reached,
         ``n``: the steps taken, also when a step fails)."""
-        steps, manager, stops, observers, results = self.steps, self.manager, self.stops, self.observers, self.results
+        steps, manager, stops, observers = self.steps, self.manager, self.stops, self.observers
         just_stepped = self.algorithm.just_stepped
-        ends_at_limit = steps.ends_at_limit
         while steps.running(self.t):
             if interrupt is not None and interrupt.signal is not None:
                 break
             manager.apply_events(self.t)
-            limit = min(manager.next_time(), results.next_sample()) if ends_at_limit else math.inf
-            self.t, dt = steps.advance(self.t, limit)
+            self.t, dt = steps.advance(self.t, min(manager.next_time(), self.results.next_sample()))
             manager.commit(just_stepped)
             self.n += 1
             for observer in observers:

@@ -36,8 +36,6 @@ class FixedSteps:
 
     rejected = 0
     states = None
-    #: whether ``advance`` ends a step at its ``limit`` (the next event or output time): not here
-    ends_at_limit = False
 
     def __init__(self, algorithm, t0: float, t_stop: float, h: float):
         self.algorithm, self.t0, self.t_stop, self.h = algorithm, t0, t_stop, h
@@ -64,8 +62,6 @@ class FixedSteps:
 class StepControl:
     """Adaptive step size with rollback (see the module docstring); ``settings`` from
     :func:`adaptive_settings`."""
-
-    ends_at_limit = True
 
     def __init__(self, algorithm, system, settings: dict, step: float, t_stop: float):
         self.algorithm, self.system, self.t_stop = algorithm, system, t_stop
