@@ -200,14 +200,15 @@ def _finish(name: str, staging: Path, fmu: Path, build_hash: str, fmi_version: s
     with zipfile.ZipFile(staging, "a") as zf:
         zf.writestr(HASH_FILE, build_hash + "\n")
     # OSP-IS and FMI terminals from the declarations (fmu_adapter/port_descriptions.py)
-    port_descriptions.add_to_fmu(staging, load(name), model_fmi_version=fmi_version)
+    physics = load(name)
+    port_descriptions.add_to_fmu(staging, physics, model_fmi_version=fmi_version)
     problems = validate_fmu(str(staging))
     if problems:
         raise BuildError(f"{name}: the FMI {fmi_version} FMU does not validate:\n  " + "\n  ".join(problems))
     staging.replace(fmu)
     # libcosim reads <modelName>_OspModelDescription.xml next to the FMU
     (fmu.parent / port_descriptions.osp_sidecar_name(name)).write_bytes(
-        port_descriptions.osp_model_description(load(name)))
+        port_descriptions.osp_model_description(physics))
 
 
 def _pythonfmu_runtime(workdir: Path) -> Path:

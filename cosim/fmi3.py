@@ -129,26 +129,20 @@ class Instance3(Instance):
         self.instantiated = True
         self.component = ctypes.c_void_p(self.slave.component)
 
-    def setter(self, kind: str):
-        s = self.slave
-        return {"Real": s.setFloat64, "Integer": s.setInt32, "Enumeration": s.setInt64,
-                "Boolean": s.setBoolean, "String": s.setString}[kind]
-
     def set_start_values(self, values: dict):
         for name, value in values.items():
             v = self.var(name)
             if v.variability == "constant":
                 raise ValueError(f"{self.name}.{name} is a constant and cannot be given a start value")
-            group = self._groups("Set", [name])[0] if v.type != "String" else None
-            self.guard(group.name if group else "fmi3SetString", math.nan,
-                       lambda: self._write_one(v, group, value))
+            self._write(name, v, value, math.nan)
 
-    def _write_one(self, v, group, value):
-        """Write one start value: a String by fmi3SetString, any other type through its value ``group``."""
-        if group is None:
-            return self.slave.setString([v.valueReference], [str(value)])
+    def _write(self, name, v, value, time: float):
+        """Write one value: a String by fmi3SetString, any other type by the setter of its type."""
+        if v.type == "String":
+            return self.guard("fmi3SetString", time, lambda: self.slave.setString([v.valueReference], [str(value)]))
+        group = self._groups("Set", [name])[0]
         group.values[0] = (bool(value) if group.is_bool else float(value) if group.is_float else int(value))
-        self._check(group.name, group.call(self.slave.component, group.vrs, 1, group.values, 1), math.nan)
+        self._check(group.name, group.call(self.slave.component, group.vrs, 1, group.values, 1), time)
 
     def enter_initialization(self, tolerance, start_time, stop_time):
         s = self.slave
@@ -221,8 +215,7 @@ class Instance3(Instance):
         v = self.var(name)
         if v.type == "String":
             raise TypeError(f"{self.name}.{name} is a String: events set numbers only")
-        group = self._groups("Set", [name])[0]
-        self.guard(group.name, time, lambda: self._write_one(v, group, value))
+        self._write(name, v, value, time)
 
     def set_real(self, name: str, value: float, time: float):
         self.set_value(name, value, time)

@@ -101,6 +101,10 @@ class FmiFlavour(NamedTuple):
         return {"real": self.real, "integer": self.integer, "boolean": self.boolean, "string": self.string}[kind]
 
 
+FMI2 = FmiFlavour("2.0", Real, Integer, Boolean, String, Fmi2Causality, Fmi2Variability, Fmi2Initial,
+                  Fmi2Status, DefaultExperiment)
+
+
 class ComponentLogic:
     """What a component's slave does whatever its FMI version: the variables, the life cycle, the steps,
     the refusals and the FMU state. ``ComponentSlave`` (FMI 2.0, pythonfmu) and
@@ -278,7 +282,7 @@ class ComponentLogic:
         except KeyError:                                  # not only inputs: the exporter's own path
             return self._checked_set(call, vrs, values, self._fmi.real, set_)
         if self._phase == "terminated":
-            return self._refuse(f"{call} after {call[:4]}Terminate")
+            return self._refuse(f"{call} after {self._c('Terminate')}")
         inputs = self._inputs
         for name, value in zip(targets, values):
             inputs[name] = value
@@ -555,7 +559,7 @@ class ComponentLogic:
 class ComponentSlave(ComponentLogic, Fmi2Slave):
     """pythonfmu slave (FMI 2.0) for the physics class in the ``component`` class attribute."""
 
-    _fmi = None   # FMI2, set below
+    _fmi = FMI2
 
     def __init_subclass__(cls, **kwargs):
         super().__init_subclass__(**kwargs)
@@ -598,11 +602,6 @@ class ComponentSlave(ComponentLogic, Fmi2Slave):
                        canHandleVariableCommunicationStepSize=True)
         root = super().to_xml(options)
         return description.complete(root, self._declarations, self._dependencies)
-
-
-FMI2 = FmiFlavour("2.0", Real, Integer, Boolean, String, Fmi2Causality, Fmi2Variability, Fmi2Initial,
-                  Fmi2Status, DefaultExperiment)
-ComponentSlave._fmi = FMI2
 
 
 #: The methods pythonfmu 0.7.0's C++ layer calls on an instance. When one of them raises, that layer

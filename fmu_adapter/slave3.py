@@ -86,9 +86,6 @@ class ComponentSlave3(ComponentLogic, Fmi3Slave):
         self._wrong_type("fmi3SetInt64", vrs)
 
     # ----------------------------------------------------------------- life cycle
-    def setup_experiment(self, start_time):
-        super().setup_experiment(start_time)
-
     def do_step(self, current_time, step_size):
         if super().do_step(current_time, step_size):
             return Fmi3StepResult()
