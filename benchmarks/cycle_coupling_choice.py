@@ -42,12 +42,11 @@ CANDIDATES = [
 ]
 
 
-def variant(shipped: Path, folder: Path, name: str, base_ms: int, multiple: int) -> Path:
+def variant(shipped: Path, path: Path, base_ms: int, multiple: int) -> Path:
     """A scenario file extending ``shipped`` with the candidate's base step and drive-line step."""
     line_step = f"{base_ms * multiple} ms"
     components = {n: {"step_multiple": multiple, "parameters": {"integrator_step": line_step}} for n in DRIVE_LINE}
     doc = {"extends": str(shipped), "components": components, "algorithm": {"step": f"{base_ms} ms"}}
-    path = folder / f"{name.replace(' ', '_').replace(',', '').replace('(', '').replace(')', '')}.yaml"
     path.write_text(yaml.safe_dump(doc, sort_keys=False))
     return path
 
@@ -71,15 +70,15 @@ def main():
         cs = c.result
         sel = t_ref <= cs["time"][-1] + 1e-9
         err = np.interp(t_ref[sel], cs["time"], cs[SPEED]) - ref.result[SPEED][sel]
-        peak = c.scale[SPEED]
+        peak = c.scale[SPEED] or math.nan      # a span in which the car stands still: no relative error
         fuel = 100 * (float(cs[FUEL][-1]) - fuel_ref) / fuel_ref
         return (f"fuel {fuel:+7.3f} %  speed max {100 * c.max_error[SPEED] / peak:6.3f} %, "
                 f"RMS {100 * math.sqrt(float(np.mean(err * err))) / peak:6.3f} % of the peak")
 
     with tempfile.TemporaryDirectory() as tmp:
         candidates = []
-        for name, base_ms, multiple in CANDIDATES:
-            path = variant(shipped, Path(tmp), name, base_ms, multiple)
+        for k, (name, base_ms, multiple) in enumerate(CANDIDATES):
+            path = variant(shipped, Path(tmp) / f"candidate{k}.yaml", base_ms, multiple)
             candidates.append((name, lambda p=path, h=base_ms * 1e-3: compare(p, h, ref, names, stop_time=args.stop)))
         rows, walls = run_candidates(candidates, describe, args.repeat)
     print(f"reference: fuel {fuel_ref * 1e3:.2f} g over {t_ref[-1]:g} s; {load_average()}")

@@ -20,9 +20,7 @@ time, libcosim at least 3 times. Needs the ``tools`` extra (the ``test`` extra h
 from __future__ import annotations
 
 import argparse
-import json
 import statistics
-import subprocess
 import sys
 import tempfile
 import warnings
@@ -35,7 +33,7 @@ for p in (str(ROOT), str(TESTS)):
         sys.path.insert(0, p)
 
 from coupling_choice import load_average  # noqa: E402  (this folder)
-from test_ssp import SCENARIOS, _jacobi  # noqa: E402  (the SSP tests' Jacobi export and tool runners)
+from test_ssp import SCENARIOS, _jacobi, run_tool  # noqa: E402  (the SSP tests' Jacobi export and tool runners)
 
 from cosim import load_scenario, ssp  # noqa: E402
 from cosim.master import run  # noqa: E402
@@ -46,7 +44,7 @@ TOOLS = ("ecospy", "libcosim", "fmpy")
 
 
 def export(folder: Path, stop: float):
-    """(the archive, its export report, the Jacobi scenario, the variables read)."""
+    """(the archive, its export report, the variables read)."""
     yaml, variables = SCENARIOS["wot_launch"]
     scenario = _jacobi(load_scenario(yaml, log=lambda _: None), variables)
     scenario.stop_time = stop
@@ -71,14 +69,7 @@ def tool(name: str, archive: Path, report, variables, stop: float, folder: Path)
     else:
         job = dict(ssp=str(archive), step=H, every=EVERY, samples=samples,
                    parameter_set=report.parameter_set, variables=variables)
-    path = folder / f"{name}.json"
-    path.write_text(json.dumps({"wot_launch": job}))
-    proc = subprocess.run([sys.executable, str(TESTS / "test_ssp.py"), name, str(path)], capture_output=True,
-                          text=True, cwd=folder, timeout=600)
-    line = next((ln for ln in proc.stdout.splitlines() if ln.startswith("WALL ")), None)
-    if proc.returncode != 0 or line is None:
-        raise RuntimeError(f"{name} exited {proc.returncode}: {proc.stderr[-2000:]}")
-    return json.loads(line[len("WALL "):])["wot_launch"]
+    return run_tool(name, {"wot_launch": job}, folder, timeout=600)[1]["wot_launch"]
 
 
 def main():

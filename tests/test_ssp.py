@@ -165,20 +165,27 @@ if __name__ == "__main__":  # python tests/test_ssp.py <tool> <job.json>
         results[key] = runner(job)
         walls[key] = time.perf_counter() - t0   # loading the archive, instantiating, stepping, reading
     print("RESULT " + json.dumps(results))
-    print("WALL " + json.dumps(walls))  # read by benchmarks/peer_hosts.py
+    print("WALL " + json.dumps(walls))
     sys.exit(0)
 
 
 # ================================================================== helpers
 def _child(tool, jobs, tmp_path, timeout=180, env=None):
-    f = tmp_path / f"{tool}.json"
+    return run_tool(tool, jobs, tmp_path, timeout, env)[0]
+
+
+def run_tool(tool, jobs, folder: Path, timeout=180, env=None) -> tuple:
+    """``jobs`` run by ``tool`` in a child process (this file as a script, in ``folder``): (the results,
+    the wall times) by job key (also ``benchmarks/peer_hosts.py``)."""
+    f = folder / f"{tool}.json"
     f.write_text(json.dumps(jobs))
     proc = subprocess.run([sys.executable, __file__, tool, str(f)], capture_output=True, text=True,
-                          timeout=timeout, cwd=tmp_path, env=env)
-    line = next((ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT ")), None)
-    assert proc.returncode == 0 and line, (f"{tool} child exited {proc.returncode}\nstdout:\n{proc.stdout[-3000:]}"
-                                           f"\nstderr:\n{proc.stderr[-3000:]}")
-    return json.loads(line[len("RESULT "):])
+                          timeout=timeout, cwd=folder, env=env)
+    lines = {ln.split(" ", 1)[0]: ln.split(" ", 1)[1] for ln in proc.stdout.splitlines()
+             if ln.startswith(("RESULT ", "WALL "))}
+    assert proc.returncode == 0 and "RESULT" in lines, (
+        f"{tool} child exited {proc.returncode}\nstdout:\n{proc.stdout[-3000:]}\nstderr:\n{proc.stderr[-3000:]}")
+    return json.loads(lines["RESULT"]), json.loads(lines["WALL"])
 
 
 def _fresh(scenario, fmu_dir: Path):
