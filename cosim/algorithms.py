@@ -69,6 +69,7 @@ the stepping order; both implement :class:`CouplingAlgorithm`'s protocol, which 
 """
 from __future__ import annotations
 
+from .conditions import holds
 from .coupling import Coupling, Link, within_range
 from .fmu_file import declared_range
 
@@ -305,6 +306,12 @@ class CouplingAlgorithm:
             held = c in shadow and c.target[1].endswith(".J")  # an inertia is held, not extrapolated
             self._wiring.append((dst, slot, src, c.source[1], float(c.factor), float(c.offset), held))
         self.single_rate = all(inst.step_multiple == 1 for inst in system)
+        #: multi-rate refinement (``algorithm: refine``): the condition's source and the multi-rate instances
+        self.refine = alg.refine if not self.single_rate else None
+        self.multi_rate = [c for c in self.couplings.values() if c.step_multiple > 1]
+        self.refined_until = -float("inf")
+        if self.refine is not None:
+            self.couplings[self.refine.variable[0]].instance.observe(self.refine.variable[1])
         order = list(self.couplings)
         self.sources = sorted({id(w[2]): w[2] for w in self._wiring}.values(), key=lambda s: order.index(s.name))
         self.refresh = []
@@ -315,6 +322,10 @@ class CouplingAlgorithm:
         for dst, slot, src, var, factor, offset, held in self._wiring:
             low, high = declared_range(dst.instance.var(dst.instance.inputs[slot]))
             dst.links.append(Link(slot, src, src.instance.index_of(var), factor, offset, held, low, high))
+        if self.refine is not None:
+            name, var = self.refine.variable
+            self.refine_source = self.couplings[name]
+            self.refine_index = self.refine_source.instance.index_of(var)
         self.refresh = []
         for c in self.couplings.values():
             inst = c.instance
@@ -431,13 +442,16 @@ class CouplingAlgorithm:
                         if len(ht) > keep:
                             del ht[0], hv[0]
             return
+        if self.refine is not None:
+            self._choose_multiples(t, k)
         for gi, group in enumerate(self.groups):
             due = []
             for c in group:
-                m = c.step_multiple
-                if m == 1:
+                if c.step_multiple == 1:
                     due.append((c, h))
-                elif k % m == 0:
+                elif k == c.next_k:
+                    m = c.multiple
+                    c.next_k = k + m
                     due.append((c, min(m * h, self.stop_time - t)))
             if due and gi in self.pre_refresh:
                 self._reread(self.pre_refresh[gi], t, h)
@@ -461,8 +475,21 @@ class CouplingAlgorithm:
             if c.pending is not None and c.pending <= t_end + 1e-9 * h:
                 c.pending = None
                 self._publish(c, t_end)
-            elif c.step_multiple > 1 and not (c.just_stepped and c.name in self.shadowed):
+            elif c.step_multiple > 1 and not (c.just_stepped and (c.name in self.shadowed or c.macro_step == h)):
                 c.pub_prev = c.pub  # held: no new value this base step
+
+    def _choose_multiples(self, t, k):
+        """``algorithm: refine``: at a base step where every multi-rate instance starts a step of its own
+        (their values are all published), the multiple of those steps: at most the refinement's while its
+        condition holds on the published values, and ``hold`` seconds after, else each one's own."""
+        if any(c.next_k != k for c in self.multi_rate):
+            return
+        r = self.refine
+        if holds(r.op, self.refine_source.pub[self.refine_index], r.threshold):
+            self.refined_until = t + r.hold
+        refined = t <= self.refined_until
+        for c in self.multi_rate:
+            c.multiple = min(c.step_multiple, r.step_multiple) if refined else c.step_multiple
 
     # ------------------------------------------------------------ rollback support
     def snapshot(self) -> list:

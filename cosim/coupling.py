@@ -37,7 +37,7 @@ class Coupling:
     """
 
     __slots__ = ("instance", "name", "step_multiple", "links", "hist_t", "hist_v", "pub", "pub_prev",
-                 "pending", "macro_step", "just_stepped", "pre_hist", "modifiers")
+                 "pending", "macro_step", "just_stepped", "pre_hist", "modifiers", "multiple", "next_k")
 
     def __init__(self, instance, modifiers=None):
         self.instance = instance
@@ -53,6 +53,8 @@ class Coupling:
         self.just_stepped = True
         self.pre_hist = None            # history before the step (the step-size control's estimate)
         self.modifiers = modifiers      # cosim.events.InputModifiers of the instance, or None
+        self.multiple = self.step_multiple  # the step multiple of its current step (``refine``: smaller)
+        self.next_k = 0                 # the base step at which it steps next (multi-rate)
 
     @property
     def published(self) -> list:

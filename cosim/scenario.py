@@ -39,10 +39,10 @@ from .overrides import apply_to_document, unknown_instance
 from .overrides import parse as parse_overrides
 from .scenario_format import (ADAPTIVE_KEYS, ALGORITHM_KEYS, COMPONENT_KEYS, EVENT_ACTIONS, EVENT_KEYS,
                               EXTRAPOLATION_ORDERS, LOOPS, NAME_PATTERN, OPERATORS, OUTPUT_KEYS, SIGNAL_COMMON_KEYS,
-                              STOP_KEYS, TOP_KEYS)
+                              REFINE_KEYS, STOP_KEYS, TOP_KEYS)
 from .step_control import adaptive_settings
-from .spec import (AlgorithmSpec, ComponentSpec, Connection, Event, Location, OutputSpec, PowerBond, Scenario,
-                   Signal, StopCondition)
+from .spec import (AlgorithmSpec, ComponentSpec, Connection, Event, Location, OutputSpec, PowerBond, RefineSpec,
+                   Scenario, Signal, StopCondition)
 
 
 _NAME_RE = re.compile(NAME_PATTERN)
@@ -813,28 +813,55 @@ class _Builder:
         when = need_seq(when, wloc, "stop: when") if when else ()
         for k, text in enumerate(when):
             cloc = when.iloc(k)
-            m = _split_condition(text) if isinstance(text, str) else None
-            if not m:
-                raise ScenarioError(f"stop condition must read 'instance.variable <op> value [unit]' with <op> one "
-                                    f"of {' '.join(OPERATORS)}, not {kind_of(text)}", cloc)
-            inst, var, v = self.ref(m[0], cloc)
-            model = self.models[inst]
-            if v.type == "String":
-                raise ScenarioError(f"stop condition on a String variable {inst}.{var}", cloc)
-            if v.type == "Real":
-                threshold = self.quantity(m[2], cloc, model.unit_of(v), model.units,
-                                          what=f"stop condition {kind_of(text)}")
-            else:
-                raw = m[2].lower()
-                booleans = {"true": 1.0, "false": 0.0}
-                threshold = booleans[raw] if raw in booleans else self.quantity(
-                    raw, cloc, None, what=f"stop condition {kind_of(text)}")
-            self.s.stop_conditions.append(StopCondition(text=text.strip(), variable=(inst, var), op=m[1],
+            variable, op, threshold = self.condition(text, cloc, "stop condition")
+            self.s.stop_conditions.append(StopCondition(text=text.strip(), variable=variable, op=op,
                                                         threshold=threshold, location=cloc))
         for e in self.s.events:
             if not self.s.start_time <= e.time <= self.s.stop_time:
                 self.warn(f"event at {_g(e.time)} s is outside the run [{_g(self.s.start_time)}, "
                           f"{_g(self.s.stop_time)}] s and never happens", e.location)
+
+    def condition(self, text, cloc, what: str) -> tuple:
+        """``((instance, variable), op, threshold)`` of a condition ``'instance.variable <op> value [unit]'``
+        (a stop condition, the refinement's), the threshold in the variable's declared unit."""
+        m = _split_condition(text) if isinstance(text, str) else None
+        if not m:
+            raise ScenarioError(f"{what} must read 'instance.variable <op> value [unit]' with <op> one "
+                                f"of {' '.join(OPERATORS)}, not {kind_of(text)}", cloc)
+        inst, var, v = self.ref(m[0], cloc)
+        model = self.models[inst]
+        if v.type == "String":
+            raise ScenarioError(f"{what} on a String variable {inst}.{var}", cloc)
+        if v.type == "Real":
+            threshold = self.quantity(m[2], cloc, model.unit_of(v), model.units, what=f"{what} {kind_of(text)}")
+        else:
+            raw = m[2].lower()
+            booleans = {"true": 1.0, "false": 0.0}
+            threshold = booleans[raw] if raw in booleans else self.quantity(raw, cloc, None,
+                                                                            what=f"{what} {kind_of(text)}")
+        return (inst, var), m[1], threshold
+
+    def refine(self, a, alg):
+        """``refine:`` (docs/scenarios.md, "algorithm"): shorter multi-rate steps while a condition holds."""
+        if a.get("refine") in (None, False):
+            return
+        loc = a.vloc("refine")
+        r = need_map(a["refine"], loc, "refine:")
+        check_keys(r, REFINE_KEYS, "refine:")
+        if "when" not in r:
+            raise ScenarioError("refine: needs when: (a condition, e.g. when: gearbox.shift_in_progress > 0.5)", loc)
+        if not any(c.step_multiple > 1 for c in self.s.components.values()):
+            raise ScenarioError("refine: no component has step_multiple > 1 (refine shortens multi-rate steps)", loc)
+        text = r["when"]
+        variable, op, threshold = self.condition(text, r.vloc("when"), "refine: when")
+        multiple = r.get("step_multiple", 1)
+        if isinstance(multiple, bool) or not isinstance(multiple, int) or multiple < 1:
+            raise ScenarioError(f"refine: step_multiple must be a whole number >= 1, not {kind_of(multiple)}",
+                                r.vloc("step_multiple"))
+        hold = self.time(r["hold"], r.vloc("hold"), "refine: hold") if "hold" in r else 0.0
+        if not hold >= 0.0:
+            raise ScenarioError(f"refine: hold must not be negative, not {_g(hold)} s", r.vloc("hold"))
+        alg.refine = RefineSpec(text.strip(), variable, op, threshold, multiple, hold, loc)
 
     def algorithm(self):
         alg = AlgorithmSpec()
@@ -900,6 +927,7 @@ class _Builder:
                                             f"(step_multiple {mb}) are coupled with shadows: they must step "
                                             "together", loc)
             alg.shadow_inertias = value
+        self.refine(a, alg)
         span = self.s.stop_time - self.s.start_time
         if alg.step > span:
             raise ScenarioError(f"algorithm: step {_g(alg.step)} s is longer than the run ({_g(span)} s)",

@@ -116,6 +116,16 @@ STOP = section({"time": ref("time"), "when": _one_or_many(ref("condition"))})
 ADAPTIVE = section({key: ref("time" if key.endswith("_step") else "quantity") for key in adaptive_settings(1.0)})
 
 
+#: multi-rate refinement while a condition holds (``cosim.algorithms``: ``_choose_multiples``)
+REFINE = section({"when": ref("condition", description="A condition on an output, e.g. "
+                                                       "'gearbox.shift_in_progress > 0.5'."),
+                  "step_multiple": {"type": "integer", "minimum": 1,
+                                    "description": "The multi-rate instances' largest step multiple while it "
+                                                   "holds (default 1)."},
+                  "hold": ref("time", description="How long after it last held (default 0 s).")},
+                 required=("when",))
+
+
 def algorithm_section(methods) -> dict:
     """``algorithm:``, its ``method`` one of ``methods`` (the registered algorithms)."""
     return section({
@@ -134,6 +144,8 @@ def algorithm_section(methods) -> dict:
                             "description": "Gauss-Seidel: shadow-inertia coupling on every port connection that "
                                            "offers it (the compliances integrate the inertias' shadows and step "
                                            "first)."},
+        "refine": {**REFINE, "description": "Multi-rate: shorter steps of the multi-rate components while a "
+                                            "condition holds (when, step_multiple, hold)."},
     }, description="How the master steps the FMUs.")
 
 
@@ -276,6 +288,7 @@ COMPONENT_KEYS = tuple(COMPONENT["properties"])
 EVENT_KEYS = tuple(EVENT["properties"])
 STOP_KEYS = tuple(STOP["properties"])
 ADAPTIVE_KEYS = tuple(ADAPTIVE["properties"])
+REFINE_KEYS = tuple(REFINE["properties"])
 ALGORITHM_KEYS = tuple(algorithm_section(())["properties"])
 OUTPUT_KEYS = tuple(OUTPUT["properties"])
 CYCLE_KEYS = tuple(cycle_section()["oneOf"][1]["properties"])

@@ -102,6 +102,21 @@ class StopCondition:
 
 
 @dataclass
+class RefineSpec:
+    """Multi-rate refinement: while ``instance.variable <op> threshold`` holds at a communication point where
+    every multi-rate instance has ended its step (and ``hold`` seconds after), they step with at most
+    ``step_multiple`` base steps."""
+
+    text: str
+    variable: tuple
+    op: str
+    threshold: float
+    step_multiple: int = 1
+    hold: float = 0.0
+    location: Location | None = None
+
+
+@dataclass
 class AlgorithmSpec:
     method: str = "jacobi"  # "jacobi" | "gauss-seidel"
     step: float = 1e-3
@@ -110,6 +125,7 @@ class AlgorithmSpec:
     loops: str = "jacobi"  # Gauss-Seidel: an algebraic loop across FMUs steps "jacobi" or as a "sweep"
     jacobi_groups: list = field(default_factory=list)  # with "sweep": [[name, ...]] stepped together
     shadow_inertias: bool = False  # shadow-inertia coupling on the ports that offer it (components.shadow)
+    refine: RefineSpec | None = None  # multi-rate refinement while a condition holds (cosim.algorithms)
 
 
 @dataclass

@@ -357,6 +357,8 @@ def _not_carried(s) -> list:
     if a.adaptive:
         dropped.append("adaptive step-size control: SSP tools step with a fixed step; the base step "
                        f"{a.step:g} s goes into the OSP annotation")
+    if a.refine is not None:
+        dropped.append(f"refine when '{a.refine.text}': SSP has no algorithm; the multi-rate steps stay their own")
     if s.output.plot or (s.output.interval and s.output.interval != a.step):
         dropped.append("output: (recording interval, plot panels): not part of SSP; recorded outputs become "
                        "connectors")

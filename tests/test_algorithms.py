@@ -24,7 +24,7 @@ from powertrain_cosim.cosim.algorithms import (ALGORITHMS, CouplingAlgorithm, al
 from powertrain_cosim.cosim.errors import ScenarioError  # noqa: E402
 from powertrain_cosim.cosim.events import ScenarioManager  # noqa: E402
 from powertrain_cosim.cosim.master import run  # noqa: E402
-from powertrain_cosim.cosim.spec import Connection  # noqa: E402
+from powertrain_cosim.cosim.spec import Connection, RefineSpec  # noqa: E402
 from powertrain_cosim.cosim.system import System  # noqa: E402
 
 
@@ -225,6 +225,63 @@ def test_multi_rate_component_steps_at_its_multiple(paths):
     assert 0.8 <= order <= 1.7, errors
     single = two_inertia.max_error(run(two_inertia.scenario(paths, "jacobi", 0, 2.5e-4)).result)
     assert errors[-1] > single  # slower coupling of j2 costs accuracy
+
+
+#: the two-inertia system of the refinement tests: j2 steps every OWN base steps, refined to FINE; the
+#: spring damped (10 N.m.s/rad) so that the explicit coupling at 2 ms stays smooth and j1 speeds up steadily
+OWN, FINE, DAMPING = 2, 1, 10.0
+
+
+def _two_inertia(paths, multiple):
+    return two_inertia.scenario(paths, "jacobi", 0, 1e-3, stop=0.2, damping=DAMPING, step_multiples={"j2": multiple})
+
+
+def _refined_run(paths, op, threshold, hold=0.0):
+    """j2 stepping every OWN base steps, refined to FINE while ``j1.flange_a.w <op> threshold`` (and ``hold``
+    after)."""
+    sc = _two_inertia(paths, OWN)
+    sc.algorithm.refine = RefineSpec(f"j1.flange_a.w {op} {threshold}", ("j1", "flange_a.w"), op, threshold,
+                                     FINE, hold)
+    return run(sc)
+
+
+def _step_ends(result) -> list:
+    """The rows at which j2 published a new speed (the ends of its steps)."""
+    w2 = result["j2.flange_a.w"]
+    return [int(i) + 1 for i in np.nonzero(np.diff(w2))[0]]
+
+
+def test_refinement_that_always_holds_steps_at_its_multiple_and_one_that_never_holds_at_the_own(paths):
+    """Bit-identical results and power bonds: a refinement whose condition always holds is the scenario
+    with the refined step multiple, one that never holds the scenario without it."""
+    for op, equal_to in ((">", FINE), ("<", OWN)):
+        refined = _refined_run(paths, op, -1e9)
+        plain = run(_two_inertia(paths, equal_to))
+        assert refined.result.tobytes() == plain.result.tobytes()
+        assert [(b.energy_upstream, b.energy_downstream) for b in refined.bonds] == \
+               [(b.energy_upstream, b.energy_downstream) for b in plain.bonds]
+
+
+def test_refinement_starts_at_the_first_common_step_start_where_its_condition_holds(paths):
+    """j2 steps every base step from the first of its own step starts at which j1's published speed is
+    above the threshold; refined while below it, it steps on its own multiple again at the first step
+    start more than ``hold`` after the last one at which the condition held."""
+    threshold = 20.0
+    w1 = run(_two_inertia(paths, OWN)).result["j1.flange_a.w"]
+    first = next(k for k in range(0, len(w1), OWN) if w1[k] > threshold)
+    ends = _step_ends(_refined_run(paths, ">", threshold, hold=1.0).result)
+    assert ends == [k for k in range(OWN, len(w1)) if k <= first and k % OWN == 0 or k > first]
+    assert 10 < first < len(w1) - 10
+    hold = 0.01
+    refined = _refined_run(paths, "<", threshold, hold=hold).result
+    w1, t = refined["j1.flange_a.w"], refined["time"]
+    ends = _step_ends(refined)
+    switch = next(j for j in range(1, len(ends)) if ends[j] - ends[j - 1] == OWN)
+    start = ends[switch - 1]                           # the step start at which the own multiple was chosen
+    # (the last step ends at the stop time: shorter when it starts one base step before it)
+    assert set(np.diff(ends[:switch])) == {FINE} and set(np.diff(ends[switch:-1])) == {OWN} and switch > 10
+    last_held = max(k for k in ends[:switch] if w1[k] < threshold)
+    assert w1[start] >= threshold and t[start] > t[last_held] + hold >= t[start - FINE]
 
 
 # --------------------------------------------------------------------------- a new algorithm
