@@ -35,20 +35,24 @@ from powertrain_cosim.cosim.monolithic import compare, key_outputs, reference_fo
 DRIVE_LINE = ("engine", "converter", "gearbox", "diff", "car")
 FUEL = "engine.fuel_mass_used"
 SPEED = "car.speed"
-#: name, base step [ms], the drive line's step multiple
+#: the refinement of scenarios/wltc_fast.yaml: the drive line at the base step near a shift line
+NEAR_SHIFT = {"when": "gearbox.shift_margin < 0.4 m/s", "step_multiple": 1}
+#: name, base step [ms], the drive line's step multiple, its refinement (``algorithm: refine``) or None
 CANDIDATES = [
-    ("base 10 ms, drive line 20 ms (shipped)", 10, 2),
-    ("base 20 ms, drive line 20 ms", 20, 1),
-    ("base 10 ms, drive line 40 ms", 10, 4),
-    ("base 20 ms, drive line 40 ms", 20, 2),
+    ("base 10 ms, drive line 20 ms (shipped)", 10, 2, None),
+    ("base 20 ms, drive line 20 ms", 20, 1, None),
+    ("base 10 ms, drive line 40 ms", 10, 4, None),
+    ("base 20 ms, drive line 40 ms", 20, 2, None),
+    ("base 20 ms, drive line 40 ms, 20 ms near a shift line (wltc_fast.yaml)", 20, 2, NEAR_SHIFT),
 ]
 
 
-def variant(shipped: Path, path: Path, base_ms: int, multiple: int) -> Path:
-    """A scenario file extending ``shipped`` with the candidate's base step and drive-line step."""
+def variant(shipped: Path, path: Path, base_ms: int, multiple: int, refine=None) -> Path:
+    """A scenario file extending ``shipped`` with the candidate's base step, drive-line step and refinement."""
     line_step = f"{base_ms * multiple} ms"
     components = {n: {"step_multiple": multiple, "parameters": {"integrator_step": line_step}} for n in DRIVE_LINE}
-    doc = {"extends": str(shipped), "components": components, "algorithm": {"step": f"{base_ms} ms"}}
+    algorithm = {"step": f"{base_ms} ms", **({"refine": refine} if refine else {})}
+    doc = {"extends": str(shipped), "components": components, "algorithm": algorithm}
     path.write_text(yaml.safe_dump(doc, sort_keys=False))
     return path
 
@@ -84,8 +88,8 @@ def main():
 
     with tempfile.TemporaryDirectory() as tmp:
         candidates = []
-        for k, (name, base_ms, multiple) in enumerate(CANDIDATES):
-            path = variant(shipped, Path(tmp) / f"candidate{k}.yaml", base_ms, multiple)
+        for k, (name, base_ms, multiple, refine) in enumerate(CANDIDATES):
+            path = variant(shipped, Path(tmp) / f"candidate{k}.yaml", base_ms, multiple, refine)
             candidates.append((name, lambda p=path, h=base_ms * 1e-3: compare(p, h, ref, names, stop_time=args.stop)))
         rows, walls = run_candidates(candidates, describe, args.repeat)
     print(f"reference: fuel {fuel_ref * 1e3:.2f} g over {t_ref[-1]:g} s; {load_average()}")

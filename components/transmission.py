@@ -219,7 +219,11 @@ unconnected input adds no edge to the master's step order). ``gear`` and
 ``lockup`` remain mode outputs without feedthrough: the input is sampled in
 ``discrete_update`` at the start of each sub-step (held over the
 communication step), so a line crossing acts at the latest one
-communication step later, as with source 0.
+communication step later, as with source 0. ``shift_margin``, the distance
+of the schedule speed to the nearer shift line of the gear at the throttle
+(0 while a shift runs), tells a master how near the schedule is to a
+decision, so that it can step the drive line shorter there (``algorithm:
+refine``); it feeds through from ``throttle`` and ``vehicle_speed`` (declared).
 
 Lock-up schedule (TCU function; output ``lockup``, the command 0..1 for the
 converter's input ``converter.lockup``, whose clutch capacity is ``lockup *
@@ -447,6 +451,9 @@ class AutomaticTransmission(Component):
         Output("kinetic_energy", q.ENERGY, "Kinetic energy of the gear set"),
         Output("vehicle_speed_schedule", q.VELOCITY, "Vehicle speed seen by the shift and lock-up schedules",
                depends_on=("vehicle_speed",)),
+        Output("shift_margin", q.VELOCITY, "Distance of the schedule speed to the nearest shift line of the gear "
+               "at the throttle (0 while a shift runs or out of the forward gears)",
+               depends_on=("throttle", "vehicle_speed")),
         Output("lockup", q.DIMENSIONLESS, "Converter lock-up clutch command 0..1 (to converter.lockup)"),
     )
 
@@ -743,6 +750,18 @@ class AutomaticTransmission(Component):
         self._lockup_update(t, x, u)
         return x
 
+    def shift_margin(self, x, u) -> float:
+        """Distance [m/s] of the schedule speed to the nearer of the gear's up- and downshift lines at the
+        throttle (output ``shift_margin``): how close the schedule is to a shift. 0 while a shift runs and
+        out of the forward gears; with one forward gear (no line) the schedule speed itself."""
+        g = self.gear
+        if self.mode != LOCKED or g < 1:
+            return 0.0
+        v, thr = self.schedule_speed_kmh(x, u), u["throttle"]
+        lines = ([self.up_speed(g, thr) - v] if g < self.n_gears else []) + \
+                ([v - self.down_speed(g - 1, thr)] if g > 1 else [])
+        return max(min(lines), 0.0) / KMH if lines else abs(v) / KMH
+
     def _gear_update(self, t, x, u):
         for name in self._checked_inputs:
             if not math.isfinite(u[name]):
@@ -877,6 +896,7 @@ class AutomaticTransmission(Component):
             "clutch_torque": t_c, "clutch_slip": slip, "power_loss": p_loss,
             "kinetic_energy": self.kinetic_energy(x),
             "vehicle_speed_schedule": self.schedule_speed_kmh(x, u) / KMH,
+            "shift_margin": self.shift_margin(x, u),
             "lockup": self.lockup_command(t),
         }
 

@@ -102,6 +102,9 @@ def describe(scenario) -> str:
     if a.adaptive:
         alg += (f", adaptive (tolerance {_g(a.adaptive['tolerance'])}, step in "
                 f"[{_g(a.adaptive['min_step'])}, {_g(a.adaptive['max_step'])}] s)")
+    if a.refine is not None:
+        alg += (f", multi-rate steps of at most {a.refine.step_multiple} base steps while {a.refine.text}"
+                + (f" and {_g(a.refine.hold)} s after" if a.refine.hold else ""))
     out.append(alg)
     interval = f"every {_g(s.output.interval)} s" if s.output.interval else "every step"
     out.append(f"output: {len(s.output.variables)} variables {interval}; {len(s.output.plot)} plot panels")

@@ -124,3 +124,25 @@ def test_udds_first_60_s_agrees_with_the_monolithic_reference():
     assert c.max_error["car.speed"] < 0.005 * c.scale["car.speed"]
     fuel_ref, fuel = ref.result["engine.fuel_mass_used"][-1], c.result["engine.fuel_mass_used"][-1]
     assert fuel == pytest.approx(fuel_ref, rel=5e-3)
+
+
+@pytest.mark.slow
+def test_wltc_fast_first_160_s_agrees_with_the_monolithic_reference():
+    """scenarios/wltc_fast.yaml (the driver at 20 ms, the drive line at 40 ms and at 20 ms near a shift line)
+    over the WLTC's first 160 s, its first stops and the 1-2 upshift at 150 s, against the monolithic
+    reference: the speed within 0.5 % of the cycle's peak (131.3 km/h, UN GTR 15), the cycles' goal
+    (docs/performance.md). Measured: 0.105 m/s at the stop at 99.2 s; without the refinement the 40 ms
+    exchange leaves the car 0.01 m/s fast where it cruises on the 1-2 line and upshifts 0.7 s early: 0.197 m/s
+    at 149.9 s, above it. The fuel within 0.5 % (measured -0.20 %; over the whole cycle the goal is 0.1 %,
+    which the benchmark measures; over 160 s of launches, stops and idling the relative error is larger:
+    -0.49 % without the refinement, -0.12 % at the shipped steps)."""
+    from powertrain_cosim.cosim.monolithic import compare, reference_for
+
+    path = ROOT / "scenarios" / "wltc_fast.yaml"
+    names = ["car.speed", "engine.fuel_mass_used"]
+    ref = reference_for(path, names, stop_time=160.0, output_interval=0.1)
+    c = compare(path, cosim.load_scenario(path).algorithm.step, ref, names, stop_time=160.0)
+    assert not c.error, c.error
+    assert c.max_error["car.speed"] < 0.005 * 131.3 / 3.6
+    fuel_ref, fuel = ref.result["engine.fuel_mass_used"][-1], c.result["engine.fuel_mass_used"][-1]
+    assert fuel == pytest.approx(fuel_ref, rel=5e-3)

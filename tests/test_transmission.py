@@ -97,6 +97,28 @@ def test_each_shift_happens_at_its_scheduled_speed(accel_decel):
         assert lo - 1e-9 <= v_sched <= hi + 1e-9, (g0, g1, lo, v_sched, hi)
 
 
+def test_shift_margin_is_the_distance_to_the_nearer_shift_line_and_zero_while_shifting():
+    """``shift_margin``: in 2nd, the distance of the schedule speed to the nearer of the 2->3 and 2->1 lines
+    of the parameters at the sampled throttle (the light lines closed, the full ones at full throttle);
+    0 once the speed has crossed a line and the shift runs."""
+    tr = AutomaticTransmission(J_out=5.0, initial_gear=2)
+    lines = {thr: ([float(v) for v in getattr(tr, f"upshift_{kind}").split()],
+                   [float(v) for v in getattr(tr, f"downshift_{kind}").split()]) for thr, kind in ((0.0, "light"),
+                                                                                                    (90.0, "full"))}
+
+    def margin(v_kmh, thr):
+        w_out = v_kmh / KMH / tr.r_schedule * tr.a1_schedule
+        u = {"throttle": thr, "gear_select": 0.0, "input.tau": 0.0, "output.tau": 0.0, "vehicle_speed": 0.0,
+             "engine_temperature": WARM_ENGINE}
+        x = tr.discrete_update(100.0, [tr.R[1] * w_out, w_out, 0.0], u)
+        return tr.g(100.0, x, u)["shift_margin"], tr.g(100.0, x, u)["shift_in_progress"]
+
+    for thr, (up, down) in lines.items():
+        for v in (0.3 * down[0] + 0.7 * up[1], 0.5 * (down[0] + up[1]), down[0] + 0.5):
+            assert margin(v, thr) == (pytest.approx(min(up[1] - v, v - down[0]) / KMH, rel=1e-12), 0)
+    assert margin(lines[0.0][0][1] + 1.0, 0.0) == (0.0, 1)       # above the 2->3 line: upshifting
+
+
 def test_shift_is_finite_time_with_continuous_speeds(accel_decel):
     tr, rows, t_off = accel_decel
     shifting = rows[:, 2]
@@ -364,12 +386,14 @@ def test_fmu_lockup_output_declared(fmu_path):
     assert var.declaredType is not None
     out = {o.variable.name: o for o in md.outputs}["lockup"]
     assert list(out.dependencies) == []                 # no direct feedthrough (depends on time and modes)
-    # the schedule-speed input: a Real in m/s, with direct feedthrough to vehicle_speed_schedule only
+    # the schedule-speed input: a Real in m/s, with direct feedthrough to the schedule's speed and margin only
     var = {v.name: v for v in md.modelVariables}["vehicle_speed"]
     assert (var.causality, var.type, var.unit) == ("input", "Real", "m/s")
     outs = {o.variable.name: [d.name for d in o.dependencies] for o in md.outputs}
     assert outs["vehicle_speed_schedule"] == ["vehicle_speed"]
-    assert [name for name, deps in outs.items() if "vehicle_speed" in deps] == ["vehicle_speed_schedule"]
+    assert sorted(outs["shift_margin"]) == ["throttle", "vehicle_speed"]
+    assert [name for name, deps in outs.items() if "vehicle_speed" in deps] == ["vehicle_speed_schedule",
+                                                                               "shift_margin"]
 
 
 
