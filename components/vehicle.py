@@ -649,13 +649,13 @@ class Vehicle(Component):
             "energy_traction": x[E_TRACTION], "energy_drag": x[E_DRAG], "energy_roll": x[E_ROLL],
             "energy_brake": x[E_BRAKE], "energy_slip": x[E_SLIP], "energy_grade": x[E_GRADE],
         }
-        for i, k in enumerate(WHEELS):
-            out[f"wheel_{k}.w"] = x[W + i]
-            out[f"slip_{k}"] = x[KAPPA + i]
-            out[f"Fx_{k}"] = e.fx[i]
-            out[f"Fz_{k}"] = e.fz[i]
-            out[f"v_ground_{k}"] = e.v_ground[i]
-            out[f"T_b_{k}"] = e.brake_torque[i]
+        for i, (w, slip, fx, fz, v_ground, t_b) in enumerate(_WHEEL_OUTPUTS):
+            out[w] = x[W + i]
+            out[slip] = x[KAPPA + i]
+            out[fx] = e.fx[i]
+            out[fz] = e.fz[i]
+            out[v_ground] = e.v_ground[i]
+            out[t_b] = e.brake_torque[i]
         return out
 
     def kinetic_energy(self, x) -> float:
@@ -679,6 +679,9 @@ class Vehicle(Component):
                         f"wheels or set driven_axle = 2 (both)")
         return x
 
+
+#: per wheel (FL, FR, RL, RR) the names of its outputs, in the order ``Vehicle.g`` fills them
+_WHEEL_OUTPUTS = tuple((f"wheel_{k}.w", f"slip_{k}", f"Fx_{k}", f"Fz_{k}", f"v_ground_{k}", f"T_b_{k}") for k in WHEELS)
 
 #: state indices, from the order of ``Vehicle.STATES`` (never typed by hand)
 V, S = state_indices(Vehicle.STATES, "v", "s")

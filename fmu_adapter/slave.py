@@ -462,8 +462,8 @@ class ComponentLogic:
         if outputs is None:
             return "outputs could not be computed"
         try:
-            total = math.fsum(outputs.values())   # NaN or inf anywhere makes it non-finite (fsum: no overflow)
-        except (TypeError, OverflowError):
+            total = sum(outputs.values())   # NaN or inf anywhere makes it non-finite (so may an overflow: the
+        except TypeError:                   # loop below then finds no culprit)
             total = math.nan
         if math.isfinite(total):
             return None
