@@ -294,7 +294,10 @@ class Component:
         """Output values by name."""
         raise NotImplementedError
 
-    #: Names of the attributes ``discrete_update`` changes (None: all of them may change).
+    #: Names of the attributes ``discrete_update`` changes (None: all of them may change). Discrete modes
+    #: only: the monolithic reference (``cosim.monolithic``) takes every change of one for a discrete event,
+    #: located by bisection, so a value that varies continuously (one sampled from the state) would make it
+    #: restart its solver at every step; compute such a value in ``g`` instead.
     MODES: ClassVar[tuple | None] = None
 
     def snapshot_modes(self) -> dict:
