@@ -19,6 +19,13 @@ Runs alternate (bare, master, bare, ...) and the fastest of each is kept,
 which filters out other load on a shared machine. One "exchange" is one
 FMU's set + doStep + get. The last line is the ratio master / bare (goal:
 at most 1.10).
+
+``--instructions`` counts instead of timing: each loop runs under valgrind's
+callgrind twice, for ``--steps`` and three times as many steps, and the
+difference of the two instruction counts over the steps between is the
+loop's instructions per step, set-up excluded (hash seed fixed). The count is the same whatever
+else the machine does (a ratio of work, not of seconds: cache misses and
+branch mispredictions are not in it); needs ``valgrind`` on the PATH.
 """
 from __future__ import annotations
 
@@ -108,14 +115,46 @@ def master_loop(paths: dict, steps: int, h: float) -> float:
     return r.loop_time / steps
 
 
+def _instructions(mode: str, steps: int) -> int:
+    """Instructions valgrind's callgrind counts for this script's ``--loop mode --steps steps`` run."""
+    import os
+    import re
+    import subprocess
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        out = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={os.path.join(tmp, 'cg.out')}",
+                              sys.executable, __file__, "--loop", mode, "--steps", str(steps)],
+                             capture_output=True, text=True, check=True,
+                             env={**os.environ, "PYTHONHASHSEED": "0"})  # the same dict layouts every run
+    return int(re.search(r"Collected : (\d+)", out.stderr).group(1))
+
+
+def instructions_per_step(steps: int) -> int:
+    """bare and master: instructions per step from runs of ``steps`` and ``3 steps`` steps."""
+    per_step = {}
+    for mode in ("bare", "master"):
+        per_step[mode] = (_instructions(mode, 3 * steps) - _instructions(mode, steps)) / (2 * steps)
+        print(f"{mode:6s}: {per_step[mode]:12.0f} instructions per step (callgrind, {steps} and {3 * steps} steps)")
+    print(f"master / bare = {per_step['master'] / per_step['bare']:.3f} (instructions)")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--steps", type=int, default=4000)
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--instructions", action="store_true", help="count instructions with valgrind instead of timing")
+    ap.add_argument("--loop", choices=("bare", "master"), help=argparse.SUPPRESS)  # one loop, for --instructions
     args = ap.parse_args(argv)
     paths = two_inertia.fmu_paths()
     h = 1e-3
     n_fmu = 4
+    if args.loop:
+        (bare_loop if args.loop == "bare" else master_loop)(paths, args.steps, h)
+        return 0
+    if args.instructions:
+        return instructions_per_step(args.steps)
     bare, master = [], []
     for _ in range(args.repeat):
         bare.append(bare_loop(paths, args.steps, h))

@@ -67,14 +67,6 @@ def _bound(side, couplings) -> tuple:
     return couplings[inst.name], kind, index(a), b
 
 
-def _power(c, kind, i, j):
-    if kind == 0:
-        return c.instance.in_list[i] * 0.5 * (c.pub_prev[j] + c.pub[j])
-    if kind == 1:
-        return 0.5 * (c.pub_prev[i] + c.pub[i]) * c.instance.in_list[j]
-    return c.pub[i]
-
-
 class BondMeter(Observer):
     """The power bonds' energies (an observer, ``cosim.observers``). ``mean_power``: the (instance, port)
     sides read by their step-mean power ``<port>.P`` (a compliance coupled with shadow inertias,
@@ -86,32 +78,40 @@ class BondMeter(Observer):
                            _side(system, *b.downstream, tuple(b.downstream) in mean_power)) for b in bonds]
         self._sides = []
 
+    def watches_steps(self) -> bool:
+        return bool(self.results)
+
     def started(self, t, couplings):
-        self._sides = [(_bound(up, couplings), _bound(down, couplings)) for up, down in self._declared]
+        #: both sides of every bond, upstream then downstream, in the order of ``results``
+        self._sides = [_bound(side, couplings) for pair in self._declared for side in pair]
 
     def step_complete(self, t, h: float):
         """Accumulate one base step of length ``h`` (after it was accepted). A multi-rate side counts once
         per step of its own, when it publishes, over that step (``macro_step``): its held input and the
-        trapezoid of its outputs over the step it took, not over the base steps in between."""
-        for res, (up, down) in zip(self.results, self._sides):
-            e_up, p_up = _energy(up, h)
-            e_down, p_down = _energy(down, h)
+        trapezoid of its outputs over the step it took, not over the base steps in between. One loop over
+        the sides, no call per side (the meter runs every base step)."""
+        energy = []                     # per side: (energy, power), (0, None) while inside its own step
+        for c, kind, i, j in self._sides:
+            pub = c.pub
+            if c.step_multiple == 1:
+                dt = h
+            elif c.pub_prev is pub:     # held: a multi-rate instance inside its own step
+                energy.append((0.0, None))
+                continue
+            else:
+                dt = c.macro_step
+            if kind == 0:
+                p = c.instance.in_list[i] * 0.5 * (c.pub_prev[j] + pub[j])
+            elif kind == 1:
+                p = 0.5 * (c.pub_prev[i] + pub[i]) * c.instance.in_list[j]
+            else:
+                p = pub[i]
+            energy.append((p * dt, p))
+        sides = iter(energy)
+        for res, (e_up, p_up), (e_down, p_down) in zip(self.results, sides, sides):
             res.energy_upstream += e_up
             res.energy_downstream += e_down
             if p_up is not None and p_down is not None:
                 d = p_up - p_down
                 if d > res.max_power_difference or -d > res.max_power_difference:
                     res.max_power_difference = abs(d)
-
-
-def _energy(side, h):
-    """(energy, power) of one side over the base step just taken; (0, None) while a multi-rate
-    instance is inside its own step."""
-    c = side[0]
-    if c.step_multiple == 1:
-        p = _power(*side)
-        return p * h, p
-    if c.held:
-        return 0.0, None
-    p = _power(*side)
-    return p * c.macro_step, p

@@ -226,7 +226,8 @@ class _Run:
     def loop(self, interrupt):
         """Step until the stop time, a stop condition or an interruption (``t``: the time reached,
         ``n``: the steps taken, also when a step fails)."""
-        steps, manager, stops, observers = self.steps, self.manager, self.stops, self.observers
+        steps, manager, stops = self.steps, self.manager, self.stops
+        observers = [o for o in self.observers if o.watches_steps()]
         just_stepped = self.algorithm.just_stepped
         while steps.running(self.t):
             if interrupt is not None and interrupt.signal is not None:

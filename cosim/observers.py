@@ -36,6 +36,11 @@ class Observer:
     def finished(self, t: float) -> None:
         pass
 
+    def watches_steps(self) -> bool:
+        """Whether :meth:`step_complete` has work in this run (after :meth:`started`): the master calls it
+        after every step only then."""
+        return type(self).step_complete is not Observer.step_complete
+
 
 class Probe:
     """One variable's value at the current communication point, for the results and stop conditions.
@@ -90,6 +95,9 @@ class StopConditions(Observer):
                        for c, probe in self._probes]
         self._last = [get() for _, _, _, get in self._tests]
         self._t = t
+
+    def watches_steps(self) -> bool:
+        return bool(self._tests)
 
     def step_complete(self, t, dt):
         if not self._tests:
