@@ -750,14 +750,13 @@ class AutomaticTransmission(Component):
         self._lockup_update(t, x, u)
         return x
 
-    def shift_margin(self, x, u) -> float:
-        """Distance [m/s] of the schedule speed to the nearer of the gear's up- and downshift lines at the
-        throttle (output ``shift_margin``): how close the schedule is to a shift. 0 while a shift runs and
-        out of the forward gears; with one forward gear (no line) the schedule speed itself."""
+    def shift_margin(self, v: float, thr: float) -> float:
+        """Distance [m/s] of the schedule speed ``v`` [km/h] to the nearer of the gear's up- and downshift lines
+        at the throttle ``thr`` (output ``shift_margin``): how close the schedule is to a shift. 0 while a shift
+        runs and out of the forward gears; with one forward gear (no line) the schedule speed itself."""
         g = self.gear
         if self.mode != LOCKED or g < 1:
             return 0.0
-        v, thr = self.schedule_speed_kmh(x, u), u["throttle"]
         lines = ([self.up_speed(g, thr) - v] if g < self.n_gears else []) + \
                 ([v - self.down_speed(g - 1, thr)] if g > 1 else [])
         return max(min(lines), 0.0) / KMH if lines else abs(v) / KMH
@@ -886,6 +885,7 @@ class AutomaticTransmission(Component):
         speed_ratio = w_in / w_out if abs(w_out) > 1.0 else ratio
         J_in, a_in = shadow.inertia_port(lambda v: self._dynamics(t, x, v)[0], u, "input.tau", "in", rate_in)
         J_out, a_out = shadow.inertia_port(lambda v: self._dynamics(t, x, v)[1], u, "output.tau", "out", rate_out)
+        v_schedule = self.schedule_speed_kmh(x, u)
         return {
             "input.J": J_in, "input.a": a_in, "output.J": J_out, "output.a": a_out,
             "input.w": w_in, "output.w": w_out,
@@ -895,8 +895,8 @@ class AutomaticTransmission(Component):
             "input_torque": u["input.tau"], "output_torque": u["output.tau"],
             "clutch_torque": t_c, "clutch_slip": slip, "power_loss": p_loss,
             "kinetic_energy": self.kinetic_energy(x),
-            "vehicle_speed_schedule": self.schedule_speed_kmh(x, u) / KMH,
-            "shift_margin": self.shift_margin(x, u),
+            "vehicle_speed_schedule": v_schedule / KMH,
+            "shift_margin": self.shift_margin(v_schedule, u["throttle"]),
             "lockup": self.lockup_command(t),
         }
 

@@ -92,20 +92,19 @@ class BondMeter(Observer):
         the sides, no call per side (the meter runs every base step)."""
         energy = []                     # per side: (energy, power), (0, None) while inside its own step
         for c, kind, i, j in self._sides:
-            pub = c.pub
             if c.step_multiple == 1:
                 dt = h
-            elif c.pub_prev is pub:     # held: a multi-rate instance inside its own step
+            elif c.held:                # a multi-rate instance inside its own step
                 energy.append((0.0, None))
                 continue
             else:
                 dt = c.macro_step
             if kind == 0:
-                p = c.instance.in_list[i] * 0.5 * (c.pub_prev[j] + pub[j])
+                p = c.instance.in_list[i] * 0.5 * (c.pub_prev[j] + c.pub[j])
             elif kind == 1:
-                p = 0.5 * (c.pub_prev[i] + pub[i]) * c.instance.in_list[j]
+                p = 0.5 * (c.pub_prev[i] + c.pub[i]) * c.instance.in_list[j]
             else:
-                p = pub[i]
+                p = c.pub[i]
             energy.append((p * dt, p))
         sides = iter(energy)
         for res, (e_up, p_up), (e_down, p_down) in zip(self.results, sides, sides):

@@ -4,7 +4,8 @@ Every observer implements one protocol, called by the master:
 
 * ``started(t, couplings)``: the values at the start are published; ``couplings`` maps each
   instance name to its :class:`cosim.coupling.Coupling` (what the algorithm published);
-* ``step_complete(t, dt)``: a communication step of ``dt`` ending at ``t`` was accepted;
+* ``step_complete(t, dt)``: a communication step of ``dt`` ending at ``t`` was accepted (called only
+  when ``watches_steps()`` is true after ``started``: an observer with no per-step work is skipped);
 * ``finished(t)``: the run ended at ``t`` (a stop condition, the stop time, an interruption).
 
 They read published values only: an instance's published outputs (``Coupling.pub``), the inputs the
@@ -100,8 +101,6 @@ class StopConditions(Observer):
         return bool(self._tests)
 
     def step_complete(self, t, dt):
-        if not self._tests:
-            return
         values = [get() for _, _, _, get in self._tests]
         fired = [(k, text) for k, (text, op, thr, _) in enumerate(self._tests) if holds(op, values[k], thr)]
         if fired:
